@@ -1,0 +1,5 @@
+import sys
+
+from cegis.cli import main
+
+sys.exit(main())

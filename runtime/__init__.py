@@ -1,0 +1,1 @@
+"""runtime: runs what lang compiled (monitors, simulators, falsification, learning, synthesis)."""

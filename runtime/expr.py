@@ -1,0 +1,291 @@
+"""The small, safe expression language of cegis: predicates, control laws, alpha, dynamics.
+
+Scenario and spec files never execute Python; lang/ compiles their expressions to these nodes and
+the runtime evaluates them elementwise on numpy arrays (simulation, monitoring) or torch tensors
+(gradient-based synthesis) through one `evaluate`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Num:
+    value: float
+
+
+@dataclass(frozen=True)
+class Name:
+    """A variable: a signal, parameter, state, perception output, or a dotted observable."""
+
+    id: str
+
+
+@dataclass(frozen=True)
+class Unary:
+    op: str  # "-" or "not"
+    arg: Expr
+
+
+@dataclass(frozen=True)
+class Binary:
+    op: str  # "+", "-", "*", "/", "^"
+    left: Expr
+    right: Expr
+
+
+@dataclass(frozen=True)
+class Compare:
+    op: str  # "<", "<=", ">", ">=", "==", "!="
+    left: Expr
+    right: Expr
+
+
+@dataclass(frozen=True)
+class Logic:
+    op: str  # "and" or "or"
+    left: Expr
+    right: Expr
+
+
+@dataclass(frozen=True)
+class Call:
+    fn: str
+    args: tuple[Expr, ...]
+
+
+@dataclass(frozen=True)
+class IfElse:
+    cond: Expr
+    then: Expr
+    otherwise: Expr
+
+
+Expr = Num | Name | Unary | Binary | Compare | Logic | Call | IfElse
+
+# name -> (fewest arguments, most arguments); None means any number from the fewest on.
+FUNCTIONS: dict[str, tuple[int, int | None]] = {
+    "abs": (1, 1),
+    "min": (2, None),
+    "max": (2, None),
+    "clip": (3, 3),
+    "sign": (1, 1),
+    "sqrt": (1, 1),
+    "exp": (1, 1),
+    "log": (1, 1),
+    "sin": (1, 1),
+    "cos": (1, 1),
+    "tan": (1, 1),
+    "atan": (1, 1),
+    "atan2": (2, 2),
+    "hypot": (2, 2),
+}
+
+CONSTANTS: dict[str, float] = {"pi": math.pi, "inf": math.inf}
+
+
+class Backend:
+    """Array operations for one array library; `evaluate` is written once against this."""
+
+    def __init__(self, ops: Mapping[str, Callable[..., Any]]) -> None:
+        self.ops = dict(ops)
+
+    def __getattr__(self, name: str) -> Callable[..., Any]:
+        try:
+            return self.ops[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+
+def _reduce(pair: Callable[[Any, Any], Any]) -> Callable[..., Any]:
+    def reduce(*args: Any) -> Any:
+        result = args[0]
+        for arg in args[1:]:
+            result = pair(result, arg)
+        return result
+
+    return reduce
+
+
+NUMPY = Backend(
+    {
+        "asarray": lambda x: np.asarray(x, dtype=float),
+        "abs": np.abs,
+        "min": _reduce(np.minimum),
+        "max": _reduce(np.maximum),
+        "clip": np.clip,
+        "sign": np.sign,
+        "sqrt": np.sqrt,
+        "exp": np.exp,
+        "log": np.log,
+        "sin": np.sin,
+        "cos": np.cos,
+        "tan": np.tan,
+        "atan": np.arctan,
+        "atan2": np.arctan2,
+        "hypot": np.hypot,
+        "power": np.power,
+        "where": np.where,
+        "logical_and": np.logical_and,
+        "logical_or": np.logical_or,
+        "logical_not": np.logical_not,
+    }
+)
+
+
+def torch_backend() -> Backend:
+    """The torch backend (imported on first use: lang/ and plain simulation never need torch)."""
+    import torch
+
+    def tensor(x: Any) -> Any:
+        return x if isinstance(x, torch.Tensor) else torch.as_tensor(x, dtype=torch.float64)
+
+    def pair(fn: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+        return lambda a, b: fn(tensor(a), tensor(b))
+
+    return Backend(
+        {
+            "asarray": tensor,
+            "abs": lambda x: torch.abs(tensor(x)),
+            "min": _reduce(pair(torch.minimum)),
+            "max": _reduce(pair(torch.maximum)),
+            "clip": lambda x, lo, hi: torch.minimum(
+                torch.maximum(tensor(x), tensor(lo)), tensor(hi)
+            ),
+            "sign": lambda x: torch.sign(tensor(x)),
+            "sqrt": lambda x: torch.sqrt(tensor(x)),
+            "exp": lambda x: torch.exp(tensor(x)),
+            "log": lambda x: torch.log(tensor(x)),
+            "sin": lambda x: torch.sin(tensor(x)),
+            "cos": lambda x: torch.cos(tensor(x)),
+            "tan": lambda x: torch.tan(tensor(x)),
+            "atan": lambda x: torch.atan(tensor(x)),
+            "atan2": pair(torch.atan2),
+            "hypot": pair(torch.hypot),
+            "power": pair(torch.pow),
+            "where": lambda c, a, b: torch.where(tensor(c).bool(), tensor(a), tensor(b)),
+            "logical_and": pair(torch.logical_and),
+            "logical_or": pair(torch.logical_or),
+            "logical_not": lambda x: torch.logical_not(tensor(x)),
+        }
+    )
+
+
+_ARITHMETIC = {
+    "+": lambda a, b: a + b,
+    "-": lambda a, b: a - b,
+    "*": lambda a, b: a * b,
+    "/": lambda a, b: a / b,
+}
+_COMPARISONS = {
+    "<": lambda a, b: a < b,
+    "<=": lambda a, b: a <= b,
+    ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b,
+    "==": lambda a, b: a == b,
+    "!=": lambda a, b: a != b,
+}
+
+
+def evaluate(expr: Expr, env: Mapping[str, Any], backend: Backend = NUMPY) -> Any:
+    """Value of `expr` with names bound by `env` (scalars or arrays, broadcast elementwise).
+
+    Constants (`pi`, `inf`) are found when `env` does not bind the name. An unbound name raises
+    KeyError: lang/'s checker guarantees that compiled expressions only use names in scope.
+    """
+    match expr:
+        case Num(value):
+            return value
+        case Name(id):
+            if id in env:
+                return env[id]
+            return CONSTANTS[id]
+        case Unary("-", arg):
+            return -backend.asarray(evaluate(arg, env, backend))
+        case Unary("not", arg):
+            return backend.logical_not(evaluate(arg, env, backend))
+        case Binary("^", left, right):
+            return backend.power(evaluate(left, env, backend), evaluate(right, env, backend))
+        case Binary(op, left, right):
+            return _ARITHMETIC[op](
+                backend.asarray(evaluate(left, env, backend)), evaluate(right, env, backend)
+            )
+        case Compare(op, left, right):
+            return _COMPARISONS[op](
+                backend.asarray(evaluate(left, env, backend)), evaluate(right, env, backend)
+            )
+        case Logic("and", left, right):
+            return backend.logical_and(evaluate(left, env, backend), evaluate(right, env, backend))
+        case Logic("or", left, right):
+            return backend.logical_or(evaluate(left, env, backend), evaluate(right, env, backend))
+        case Call(fn, args):
+            return getattr(backend, fn)(*(evaluate(a, env, backend) for a in args))
+        case IfElse(cond, then, otherwise):
+            return backend.where(
+                evaluate(cond, env, backend),
+                evaluate(then, env, backend),
+                evaluate(otherwise, env, backend),
+            )
+    raise TypeError(f"not an expression: {expr!r}")
+
+
+def free_names(expr: Expr) -> set[str]:
+    """The names an expression reads (constants such as `pi` included when used)."""
+    match expr:
+        case Num():
+            return set()
+        case Name(id):
+            return {id}
+        case Unary(_, arg):
+            return free_names(arg)
+        case Binary(_, left, right) | Compare(_, left, right) | Logic(_, left, right):
+            return free_names(left) | free_names(right)
+        case Call(_, args):
+            return set().union(*(free_names(a) for a in args))
+        case IfElse(cond, then, otherwise):
+            return free_names(cond) | free_names(then) | free_names(otherwise)
+    raise TypeError(f"not an expression: {expr!r}")
+
+
+_PRECEDENCE = {"or": 1, "and": 2, "not": 3, "cmp": 4, "+": 5, "-": 5, "*": 6, "/": 6, "neg": 7}
+
+
+def to_text(expr: Expr) -> str:
+    """The expression in the .scn/.mtl surface syntax (fully parenthesised where needed)."""
+
+    def text(e: Expr, parent: int) -> str:
+        match e:
+            case Num(value):
+                return repr(float(value)) if not float(value).is_integer() else str(int(value))
+            case Name(id):
+                return id
+            case Unary("-", arg):
+                out, prec = "-" + text(arg, _PRECEDENCE["neg"]), _PRECEDENCE["neg"]
+            case Unary(_, arg):
+                out, prec = "not " + text(arg, _PRECEDENCE["not"]), _PRECEDENCE["not"]
+            case Binary("^", left, right):
+                out, prec = f"{text(left, 9)}^{text(right, 9)}", 8
+            case Binary(op, left, right):
+                prec = _PRECEDENCE[op]
+                out = f"{text(left, prec)} {op} {text(right, prec + 1)}"
+            case Compare(op, left, right):
+                prec = _PRECEDENCE["cmp"]
+                out = f"{text(left, prec + 1)} {op} {text(right, prec + 1)}"
+            case Logic(op, left, right):
+                prec = _PRECEDENCE[op]
+                out = f"{text(left, prec)} {op} {text(right, prec + 1)}"
+            case Call(fn, args):
+                return f"{fn}({', '.join(text(a, 0) for a in args)})"
+            case IfElse(cond, then, otherwise):
+                out, prec = f"if {text(cond, 0)} then {text(then, 0)} else {text(otherwise, 0)}", 0
+            case _:
+                raise TypeError(f"not an expression: {e!r}")
+        return f"({out})" if prec < parent else out
+
+    return text(expr, 0)

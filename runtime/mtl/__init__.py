@@ -1,0 +1,1 @@
+"""Metric Temporal Logic: formula objects and their robustness monitors."""

@@ -1,0 +1,289 @@
+"""The compiled scenario: the plain objects lang/ produces from a .scn file and runtime/ runs.
+
+All quantities are in SI units (m, s, rad, m/s, ...); each declaration keeps the unit it was written
+in so that values can be shown and read back in the user's unit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from cegis.runtime.expr import Expr, Name
+from cegis.runtime.mtl.formula import Spec
+
+from cegis.diagnostics import CegisError
+
+Value = float | str
+
+
+@dataclass(frozen=True)
+class Range:
+    """Uniform over [low, high]."""
+
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class Options:
+    """One of a finite set of values (numbers or names)."""
+
+    values: tuple[Value, ...]
+
+
+@dataclass(frozen=True)
+class Normal:
+    """A normal distribution truncated to [low, high]."""
+
+    mean: float
+    std: float
+    low: float
+    high: float
+
+
+Distribution = Range | Options | Normal
+
+
+@dataclass(frozen=True)
+class Param:
+    """A world parameter: one dimension of the space the falsifier searches.
+
+    `unit` is the unit the parameter was declared in ("" if none) and `scale` converts a value in
+    that unit to SI (km/h: 1/3.6).
+    """
+
+    name: str
+    distribution: Distribution
+    unit: str = ""
+    scale: float = 1.0
+
+    @property
+    def categorical(self) -> bool:
+        return isinstance(self.distribution, Options)
+
+    def default(self) -> Value:
+        """The value used when none is given: a range's midpoint, the mean, the first option."""
+        d = self.distribution
+        if isinstance(d, Range):
+            return (d.low + d.high) / 2
+        if isinstance(d, Normal):
+            return d.mean
+        return d.values[0]
+
+    def check(self, value: Value) -> Value:
+        """`value` (SI) if it lies in the parameter's support, else a CegisError saying why."""
+        d = self.distribution
+        if isinstance(d, Options):
+            for option in d.values:
+                if option == value or (
+                    isinstance(option, float)
+                    and not isinstance(value, str)
+                    and math.isclose(option, float(value))
+                ):
+                    return option
+            shown = ", ".join(self.show(v) for v in d.values)
+            raise CegisError(f"parameter {self.name}: {self.show(value)} is not one of {shown}")
+        if isinstance(value, str) or not math.isfinite(float(value)):
+            raise CegisError(f"parameter {self.name}: {value!r} is not a finite number")
+        low, high = d.low, d.high
+        tolerance = 1e-9 * max(1.0, abs(low), abs(high))
+        if not low - tolerance <= float(value) <= high + tolerance:
+            raise CegisError(
+                f"parameter {self.name}: {self.show(value)} is outside "
+                f"[{self.show(low)}, {self.show(high)}]"
+            )
+        return float(value)
+
+    def from_unit(self, value: float) -> float:
+        return value * self.scale
+
+    def to_unit(self, value: float) -> float:
+        return value / self.scale
+
+    def show(self, value: Value) -> str:
+        if isinstance(value, str):
+            return repr(value)
+        text = f"{self.to_unit(float(value)):g}"
+        return f"{text} {self.unit}" if self.unit else text
+
+
+@dataclass(frozen=True)
+class ParamSpace:
+    """The scenario's parameters, in declaration order."""
+
+    params: tuple[Param, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    def __getitem__(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise CegisError(f"unknown parameter {name!r}; the scenario has {', '.join(self.names)}")
+
+    def __len__(self) -> int:
+        return len(self.params)
+
+    def defaults(self) -> dict[str, Value]:
+        return {p.name: p.default() for p in self.params}
+
+    def complete(self, values: Mapping[str, Value]) -> dict[str, Value]:
+        """A full, checked assignment (SI): `values` with defaults for the parameters not given."""
+        for name in values:
+            self[name]
+        return {p.name: p.check(values.get(p.name, p.default())) for p in self.params}
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where an agent starts relative to another: `ahead of ego by 30 m`."""
+
+    relation: str  # "ahead" or "behind"
+    reference: str
+    distance: Expr
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """`name = new Kind with prop value, ...`: an agent of a kind the world knows."""
+
+    name: str
+    kind: str
+    properties: Mapping[str, Expr]
+    placement: Placement | None = None
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """`world pybullet.straight_road with ...`: a registered world and its properties."""
+
+    name: str
+    properties: Mapping[str, Expr] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PerceptionBinding:
+    """`perception lane_camera -> d_hat`: which registered module produces which estimate."""
+
+    module: str
+    output: str
+    options: Mapping[str, Expr] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ControllerParam:
+    """A tunable controller parameter: bounds and initial value in SI, declared unit kept."""
+
+    name: str
+    low: float
+    high: float
+    initial: float
+    unit: str = ""
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class ControllerTemplate:
+    """pi(p, y): assignments evaluated in order; each may read parameters, perception outputs
+    and earlier assignments. The names that match the ego's actuators are the controls."""
+
+    name: str
+    params: tuple[ControllerParam, ...]
+    law: tuple[tuple[str, Expr], ...]
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    def initial(self) -> dict[str, float]:
+        return {p.name: p.initial for p in self.params}
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """x' = rhs (+ a disturbance in [low, high]): one state's ODE in the surrogate's f_M."""
+
+    state: str
+    rhs: Expr
+    disturbance: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class PerceptionRelation:
+    """y in {nominal(x_M)} + E(x_M): h_M for one output; E is learned over `error_inputs`.
+
+    `error_inputs` is None when the output is exact (no E term).
+    """
+
+    output: str
+    nominal: Expr
+    error_inputs: tuple[str, ...] | None = None
+
+    @property
+    def truth(self) -> str | None:
+        """The model state this output estimates, when the nominal model is that state."""
+        return self.nominal.id if isinstance(self.nominal, Name) else None
+
+
+@dataclass(frozen=True)
+class Surrogate:
+    """The surrogate model M(f_M, h_M, X_M^0) with alpha: X_S -> X_M and its own spec phi_M."""
+
+    state: tuple[str, ...]
+    alpha: Mapping[str, Expr]  # state -> expression over simulator observables
+    initial: Mapping[str, Expr]  # state -> expression over scenario parameters (X_M^0)
+    dynamics: tuple[Dynamics, ...]
+    perceive: tuple[PerceptionRelation, ...]
+    specs: tuple[Spec, ...]
+
+
+@dataclass(frozen=True)
+class FalsifySettings:
+    sampler: str = "bayesian"
+    budget: int = 200
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class SynthesizeSettings:
+    restarts: int = 8
+    steps: int = 200
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a campaign or a synthesis problem needs, checked and in SI units."""
+
+    name: str
+    source: Path
+    world: WorldSpec
+    step: float  # s, the controller and perception period
+    horizon: float  # s
+    params: ParamSpace
+    agents: tuple[AgentSpec, ...]
+    perception: tuple[PerceptionBinding, ...]
+    controller: ControllerTemplate
+    surrogate: Surrogate
+    specs: tuple[Spec, ...]  # phi_S, checked on the simulator
+    observe: Mapping[str, Expr]  # spec signals computed from observables besides alpha's
+    signal_units: Mapping[str, str]  # declared unit of every signal of the imported .mtl files
+    falsify: FalsifySettings = FalsifySettings()
+    synthesize: SynthesizeSettings = SynthesizeSettings()
+
+    @property
+    def steps(self) -> int:
+        """Samples in one episode: t = 0, step, ..., horizon."""
+        return int(round(self.horizon / self.step)) + 1
+
+    def truth_of(self, output: str) -> str | None:
+        """The signal a perception output estimates (from the surrogate's perceive block)."""
+        for relation in self.surrogate.perceive:
+            if relation.output == output:
+                return relation.truth
+        return None

@@ -1,0 +1,104 @@
+"""The one trace type: what an episode (simulator or surrogate) produces and monitors read."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from cegis.runtime.scenario import Value
+
+
+@dataclass
+class PerceptionTrace:
+    """One perception output over an episode: the estimates and the truth they estimate.
+
+    `values` holds +inf where the module detected nothing (e.g. no cone in view).
+    """
+
+    truth: str | None
+    values: np.ndarray
+    true_values: np.ndarray
+
+
+@dataclass
+class Trace:
+    """A closed-loop trace xi = (x(.), y(.), u(.)) sampled every `dt` seconds from t = 0.
+
+    - signals: the spec signals and the model state alpha(x_S(i)), by name;
+    - observables: the simulator observables alpha and the spec signals are computed from
+      (`ego.lane_offset`, ...);
+    - perception: the perception outputs y(i) with their true values;
+    - controls: the controller outputs u(i).
+    Every array has one value per sample.
+    """
+
+    dt: float
+    signals: dict[str, np.ndarray]
+    observables: dict[str, np.ndarray] = field(default_factory=dict)
+    perception: dict[str, PerceptionTrace] = field(default_factory=dict)
+    controls: dict[str, np.ndarray] = field(default_factory=dict)
+    params: dict[str, Value] = field(default_factory=dict)
+    controller: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def length(self) -> int:
+        return len(next(iter(self.signals.values()))) if self.signals else 0
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.arange(self.length) * self.dt
+
+    def table(self) -> dict[str, np.ndarray]:
+        """Every named series a spec may read: signals, perception outputs and controls."""
+        merged: dict[str, np.ndarray] = dict(self.observables)
+        merged.update({name: p.values for name, p in self.perception.items()})
+        merged.update(self.controls)
+        merged.update(self.signals)
+        return merged
+
+    def to_json(self) -> dict:
+        """A JSON-ready dict; non-finite values become null (JSON has no infinity)."""
+        return {
+            "dt": self.dt,
+            "params": dict(self.params),
+            "controller": dict(self.controller),
+            "signals": {k: _json_list(v) for k, v in self.signals.items()},
+            "observables": {k: _json_list(v) for k, v in self.observables.items()},
+            "perception": {
+                k: {
+                    "truth": p.truth,
+                    "values": _json_list(p.values),
+                    "true_values": _json_list(p.true_values),
+                }
+                for k, p in self.perception.items()
+            },
+            "controls": {k: _json_list(v) for k, v in self.controls.items()},
+        }
+
+    @classmethod
+    def from_json(cls, record: Mapping) -> Trace:
+        """Inverse of `to_json`; a null perception value reads back as +inf (no detection)."""
+        return cls(
+            dt=float(record["dt"]),
+            params=dict(record.get("params", {})),
+            controller=dict(record.get("controller", {})),
+            signals={k: _array(v) for k, v in record["signals"].items()},
+            observables={k: _array(v) for k, v in record.get("observables", {}).items()},
+            perception={
+                k: PerceptionTrace(
+                    p["truth"], _array(p["values"], math.inf), _array(p["true_values"])
+                )
+                for k, p in record.get("perception", {}).items()
+            },
+            controls={k: _array(v) for k, v in record.get("controls", {}).items()},
+        )
+
+
+def _json_list(values: np.ndarray) -> list[float | None]:
+    return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float)]
+
+
+def _array(values: list[float | None], missing: float = math.nan) -> np.ndarray:
+    return np.array([missing if v is None else v for v in values], dtype=float)
