@@ -217,3 +217,18 @@ def to_text(formula: Formula) -> str:
         case Previous(arg):
             return f"(prev {to_text(arg)})"
     raise TypeError(f"not a formula: {formula!r}")
+
+
+@dataclass(frozen=True)
+class SpecFile:
+    """A compiled .mtl file: its signals (name -> declared unit, "" if none) and named specs."""
+
+    path: str
+    signals: dict[str, str]
+    specs: tuple[Spec, ...]
+
+    def spec(self, name: str) -> Spec:
+        for spec in self.specs:
+            if spec.name == name:
+                return spec
+        raise KeyError(name)
