@@ -1,13 +1,221 @@
-"""Not yet available: this subcommand is filled in by its own issue."""
+"""`cegis falsify`: search a scenario's parameter space for counterexamples of a controller.
+
+Writes DIR/store.sqlite (every sample, every counterexample trace), DIR/samples.csv (the error
+table) and DIR/falsification.json (the summary). Exit 0: no counterexample, 1: some, 2: bad input.
+"""
+
+from __future__ import annotations
 
 import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
 
 from cegis.diagnostics import CegisError
 
+_UNITS_NOTE = "parameter and controller values are in the units declared in the scenario"
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    parser.add_argument("scenario", metavar="SCENARIO", help="the .scn file")
+    parser.add_argument(
+        "--controller",
+        metavar="p1=V,p2=V",
+        default="",
+        help="controller parameters in their declared units (others keep their initial values)",
+    )
+    parser.add_argument("--sampler", help="sampler name (default: the scenario's falsify setting)")
+    parser.add_argument("--budget", type=int, help="number of simulations (default: scenario's)")
+    parser.add_argument(
+        "--seed", type=int, help="seed of every random choice (default: scenario's)"
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", help="run folder (default: runs/<scenario>-falsify-<time>)"
+    )
+    parser.add_argument("--workers", type=int, help="parallel episodes (default: one per core)")
+    parser.add_argument("--executor", choices=("local", "dask"), default="local")
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
+    )
+    parser.add_argument("--resume", action="store_true", help="continue the campaign in --out")
+    parser.add_argument("--batch", type=int, default=8, help="samples proposed at once (default 8)")
+    parser.add_argument(
+        "--timeout", type=float, default=300.0, help="seconds per episode before it is an error"
+    )
+    parser.add_argument(
+        "--camera",
+        metavar="WxH",
+        help="render every camera at this size (quick, low-resolution runs)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    raise CegisError("cegis falsify is not yet available")
+    from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
+    from cegis.runtime.falsify.executors import open_engine
+    from cegis.runtime.falsify.problems import ScenarioProblem
+    from cegis.runtime.falsify.progress import progress_for
+    from cegis.runtime.falsify.store import Store
+
+    scenario = _load(args.scenario)
+    controller = parse_controller(scenario, args.controller)
+    settings = scenario.falsify
+    config = CampaignConfig(
+        sampler=args.sampler or settings.sampler,
+        budget=settings.budget if args.budget is None else args.budget,
+        seed=settings.seed if args.seed is None else args.seed,
+        batch=args.batch,
+        timeout=args.timeout,
+    )
+    if args.resume and not args.out:
+        raise CegisError("--resume needs --out DIR, the folder of the campaign to continue")
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out or f"runs/{scenario.name}-falsify-{stamp}")
+    if args.resume and not (out / "store.sqlite").exists():
+        raise CegisError(f"{out}: no campaign to resume (no store.sqlite)")
+    problem = ScenarioProblem(scenario, controller, _camera(args.camera))
+    store = Store(out / "store.sqlite")
+    try:
+        campaign = Campaign(problem, config, store)
+        campaign.prepare(args.resume)
+        with open_engine(args.executor, args.workers, args.scheduler) as engine:
+            progress = progress_for(config.budget)
+            campaign.on_sample = progress
+            try:
+                result = campaign.run(engine, args.resume)
+            finally:
+                progress.close()
+        summary = summarize(problem, config, result, engine.kind)
+    finally:
+        store.close()
+    from cegis.runtime.falsify.analysis import write_csv
+
+    write_csv(result.samples, scenario.params, problem.specs, out / "samples.csv")
+    (out / "falsification.json").write_text(json.dumps(summary, indent=2) + "\n")
+    _print_summary(summary, out)
+    return 1 if result.counterexamples else 0
+
+
+def _load(path: str) -> Any:
+    if not Path(path).is_file():
+        raise CegisError(f"{path}: no such scenario file")
+    from cegis.lang import load
+
+    return load(path)
+
+
+def parse_controller(scenario: Any, text: str) -> dict[str, float]:
+    """`p1=V,p2=V` (declared units) -> checked SI values for every controller parameter."""
+    template = scenario.controller
+    by_name = {p.name: p for p in template.params}
+    values = template.initial()
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, raw = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise CegisError(f"--controller: {item!r} is not NAME=VALUE")
+        if name not in by_name:
+            known = ", ".join(template.param_names) or "none"
+            raise CegisError(
+                f"--controller: controller {template.name} has no parameter {name!r} ({known})"
+            )
+        param = by_name[name]
+        try:
+            shown = float(raw)
+        except ValueError:
+            raise CegisError(f"--controller: {name}={raw.strip()!r} is not a number") from None
+        value = shown * param.scale
+        tolerance = 1e-9 * max(1.0, abs(param.low), abs(param.high))
+        if not math.isfinite(value) or not param.low - tolerance <= value <= param.high + tolerance:
+            unit = f" {param.unit}" if param.unit else ""
+            raise CegisError(
+                f"--controller: {name} = {shown:g}{unit} is outside "
+                f"[{param.low / param.scale:g}, {param.high / param.scale:g}]{unit}"
+            )
+        values[name] = value
+    return values
+
+
+def _camera(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    width, sep, height = text.lower().partition("x")
+    if not (sep and width.isdigit() and height.isdigit() and int(width) > 0 and int(height) > 0):
+        raise CegisError(f"--camera: {text!r} is not WIDTHxHEIGHT (e.g. 64x48)")
+    return int(width), int(height)
+
+
+def _number(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def summarize(problem: Any, config: Any, result: Any, executor: str) -> dict[str, Any]:
+    """The falsification.json record (JSON-ready; non-finite numbers become null)."""
+    from cegis.runtime.falsify.analysis import explain, shown, violation_rate
+
+    scenario = problem.scenario
+    space = scenario.params
+    rate = violation_rate(result.samples)
+    template = scenario.controller
+    return {
+        "scenario": str(scenario.source),
+        "name": scenario.name,
+        "units": _UNITS_NOTE,
+        "controller": {p.name: problem.controller[p.name] / p.scale for p in template.params},
+        "controller_units": {p.name: p.unit for p in template.params},
+        "param_units": {p.name: p.unit for p in space.params},
+        "specs": list(problem.specs),
+        "sampler": config.sampler,
+        "seed": config.seed,
+        "budget": config.budget,
+        "batch": config.batch,
+        "executor": executor,
+        "simulations": len(result.samples),
+        "errors": len(result.errors),
+        "counterexamples": len(result.counterexamples),
+        "min_robustness": _number(result.min_robustness),
+        "violation_rate": {
+            "rate": _number(rate.rate),
+            "violations": rate.violations,
+            "trials": rate.trials,
+            "interval": [rate.low, rate.high],
+            "confidence": rate.confidence,
+            "method": "Clopper-Pearson",
+        },
+        "rules": explain(result.samples, space, seed=config.seed),
+        "counterexample_samples": [
+            {
+                "index": s.index,
+                "params": {p.name: shown(p, s.params[p.name]) for p in space.params},
+                "robustness": {k: _number(v) for k, v in s.robustness.items()},
+                "violated": s.violated_specs,
+            }
+            for s in result.counterexamples
+        ],
+        "store": "store.sqlite",
+        "table": "samples.csv",
+        "elapsed_s": round(result.elapsed, 3),
+    }
+
+
+def _print_summary(summary: dict[str, Any], out: Path) -> None:
+    rate = summary["violation_rate"]
+    low, high = rate["interval"]
+    best = summary["min_robustness"]
+    print(
+        f"{summary['simulations']} simulations, {summary['counterexamples']} counterexamples, "
+        f"{summary['errors']} errors; min robustness {best if best is None else f'{best:.4g}'}"
+    )
+    if rate["trials"]:
+        print(
+            f"violation rate {rate['rate']:.3f} ({rate['violations']}/{rate['trials']}), "
+            f"95% Clopper-Pearson [{low:.3f}, {high:.3f}]"
+        )
+    for rule in summary["rules"]:
+        print(f"  counterexamples when {rule}")
+    print(f"wrote {out / 'falsification.json'}, {out / 'samples.csv'}, {out / 'store.sqlite'}")
+    sys.stdout.flush()

@@ -1,0 +1,241 @@
+"""Falsification benchmark: cegis's samplers vs VerifAI 2.2.0 and PSY-TaLiRo 3.2.0.
+
+Every sampler searches the same black boxes (evaluated here, in this process, by the same code)
+for a first counterexample; per problem and sampler it reports the falsification rate over the
+seeds and the mean number of simulations to the first counterexample (over the seeds that found
+one). The peers run in their own virtual environments (bash bench/peers/setup.sh) as
+subprocesses that speak JSON lines (bench/peers/protocol.py); a peer whose environment is
+missing is left out with a note.
+
+    python bench/falsify.py                      # everything (about 20 minutes on 2 cores)
+    python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
+
+Closed-loop problems (lane, braking) use the scenarios at a low camera resolution and need
+cegis.lang.load and the simulator; pass them with --problems lane,braking.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
+from cegis.runtime.falsify.executors import Engine
+from cegis.runtime.falsify.problems import ChasingCarsProblem, ScenarioProblem, SyntheticProblem
+from cegis.runtime.falsify.store import Store
+
+HERE = Path(__file__).parent
+VENVS = HERE / ".venvs"
+OURS = ["random", "halton", "sobol", "cross-entropy", "annealing", "bayesian"]
+PEERS = {
+    "verifai": ["random", "halton", "ce", "mab", "bo"],
+    "staliro": ["UniformRandom", "DualAnnealing"],
+}
+DEFAULT_PROBLEMS = "CC1,CC2,CC3,CC4,CC5,branin,hartmann6"
+
+
+class InlineEngine(Engine):
+    """One thread in this process: the black boxes here cost milliseconds, so a process pool's
+    start-up would dominate (campaign code and results are the same on any engine)."""
+
+    kind = "inline"
+
+    def __init__(self) -> None:
+        self.executor = ThreadPoolExecutor(max_workers=1)
+        self.capacity = 1
+
+
+def make_problem(name: str):
+    if name.startswith("CC"):
+        return ChasingCarsProblem(name)
+    if name in ("branin", "hartmann6"):
+        return SyntheticProblem(name)
+    if name in ("lane", "braking"):
+        from cegis.lang import load
+
+        scenario = load(HERE.parent / "scenarios" / f"{name}.scn")
+        return ScenarioProblem(scenario, scenario.controller.initial(), (64, 48))
+    raise SystemExit(f"unknown problem {name!r}")
+
+
+def bounds_of(problem) -> list[list[float]]:
+    return [[p.distribution.low, p.distribution.high] for p in problem.space.params]
+
+
+def run_ours(problem, sampler: str, seed: int, budget: int, batch: int) -> int | None:
+    """Simulations to the first counterexample, or None within the budget."""
+    config = CampaignConfig(sampler=sampler, budget=budget, seed=seed, batch=batch, timeout=None)
+    with (
+        tempfile.TemporaryDirectory() as folder,
+        Store(Path(folder) / "s.sqlite") as store,
+        InlineEngine() as engine,
+    ):
+        result = Campaign(problem, config, store).run(engine, stop_when_found=True)
+    return result.first_counterexample
+
+
+class Peer:
+    """A peer runner subprocess in its own virtual environment."""
+
+    def __init__(self, name: str) -> None:
+        python = VENVS / name / "bin" / "python"
+        self.process = subprocess.Popen(
+            [str(python), str(HERE / "peers" / f"{name}_runner.py")],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            bufsize=1,
+            env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
+        )
+
+    def run(self, objective: Callable[[list[float]], float], job: dict) -> int | None:
+        assert self.process.stdin and self.process.stdout
+        self.process.stdin.write(json.dumps(job) + "\n")
+        used, first = 0, None
+        while True:
+            line = self.process.stdout.readline()
+            if not line:
+                raise RuntimeError("the peer runner exited")
+            message = json.loads(line)
+            if message.get("done"):
+                return first
+            used += 1
+            rho = objective(message["x"])
+            if rho < 0 and first is None:
+                first = used
+            self.process.stdin.write(json.dumps({"rho": rho}) + "\n")
+
+    def close(self) -> None:
+        if self.process.stdin:
+            self.process.stdin.close()
+        self.process.wait(timeout=30)
+
+
+def objective_of(problem) -> Callable[[list[float]], float]:
+    names = problem.space.names
+
+    def objective(x: list[float]) -> float:
+        robustness, _ = problem.evaluate(dict(zip(names, x, strict=True)))
+        return min(robustness.values())
+
+    return objective
+
+
+def summarize(firsts: list[int | None]) -> tuple[float, float]:
+    found = [f for f in firsts if f is not None]
+    rate = len(found) / len(firsts)
+    return rate, (sum(found) / len(found) if found else math.nan)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", default=DEFAULT_PROBLEMS)
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--budget", type=int, default=200)
+    parser.add_argument(
+        "--bo-budget", type=int, default=30, help="VerifAI bo costs seconds a sample"
+    )
+    parser.add_argument("--bo-seeds", type=int, default=3, help="seeds for VerifAI bo")
+    parser.add_argument("--batch", type=int, default=4, help="our campaigns' batch size")
+    parser.add_argument("--json", type=Path, help="also write the raw results here")
+    args = parser.parse_args(argv)
+
+    problems = args.problems.split(",")
+    peers = {}
+    for name in PEERS:
+        if (VENVS / name / "bin" / "python").exists():
+            peers[name] = Peer(name)
+        else:
+            print(f"note: {name} left out (run bash bench/peers/setup.sh)", file=sys.stderr)
+    rows = []
+    started = time.perf_counter()
+    try:
+        for problem_name in problems:
+            problem = make_problem(problem_name)
+            objective = objective_of(problem)
+            entries = [("cegis", s) for s in OURS]
+            entries += [(peer, s) for peer in peers for s in PEERS[peer]]
+            for tool, sampler in entries:
+                slow = (tool, sampler) == ("verifai", "bo")
+                budget = args.bo_budget if slow else args.budget
+                seeds = args.bo_seeds if slow else args.seeds
+                t0 = time.perf_counter()
+                firsts = []
+                for seed in range(seeds):
+                    if tool == "cegis":
+                        firsts.append(run_ours(problem, sampler, seed, budget, args.batch))
+                    else:
+                        job = {
+                            "sampler": sampler,
+                            "bounds": bounds_of(problem),
+                            "budget": budget,
+                            "seed": seed,
+                        }
+                        firsts.append(peers[tool].run(objective, job))
+                rate, mean = summarize(firsts)
+                row = {
+                    "problem": problem_name,
+                    "tool": tool,
+                    "sampler": sampler,
+                    "budget": budget,
+                    "seeds": seeds,
+                    "rate": rate,
+                    "mean_sims": mean,
+                    "firsts": firsts,
+                    "seconds": round(time.perf_counter() - t0, 1),
+                }
+                rows.append(row)
+                print(
+                    f"{problem_name:10s} {tool:8s} {sampler:14s} budget {budget:4d}  "
+                    f"falsified {rate * seeds:4.0f}/{seeds}  "
+                    f"mean sims to first {mean:7.1f}  ({row['seconds']} s)",
+                    flush=True,
+                )
+    finally:
+        for peer in peers.values():
+            peer.close()
+    print(f"total {time.perf_counter() - started:.0f} s")
+    print_table(rows)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    return 0
+
+
+def print_table(rows: list[dict]) -> None:
+    """Markdown table: one row per problem, best of ours vs best peer by mean simulations."""
+    print()
+    print("| problem | best cegis sampler | rate | mean sims | best peer | rate | mean sims |")
+    print("|---|---|---|---|---|---|---|")
+    for problem in dict.fromkeys(r["problem"] for r in rows):
+        mine = [r for r in rows if r["problem"] == problem and r["tool"] == "cegis"]
+        theirs = [r for r in rows if r["problem"] == problem and r["tool"] != "cegis"]
+        cells = []
+        for group in (mine, theirs):
+            if not group:
+                cells += ["-", "-", "-"]
+                continue
+            best = min(group, key=lambda r: (-r["rate"], _mean(r)))
+            cells += [
+                f"{best['tool']}:{best['sampler']}",
+                f"{round(best['rate'] * best['seeds'])}/{best['seeds']}",
+                f"{best['mean_sims']:.1f}",
+            ]
+        print(f"| {problem} | " + " | ".join(cells) + " |")
+
+
+def _mean(row: dict) -> float:
+    return math.inf if math.isnan(row["mean_sims"]) else row["mean_sims"]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,179 @@
+"""The front end's entry points: text -> checked document; files -> compiled runtime objects.
+
+`check_text` is shared by `load`, `load_specs`, `cegis lint` and the language server's
+`analyze`: parse (with recovery), build the syntax tree, check, and compile. When a file has
+syntax errors only those are reported (the checker still runs to find symbols for the editor),
+so one typo never cascades into a page of unknown names.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from cegis.lang.analysis import Symbol
+from cegis.lang.build import build
+from cegis.lang.context import Context
+from cegis.lang.exprs import ANY, Binding, Scope, type_of_unit
+from cegis.lang.mtl import FormulaCompiler, MtlModule, check_mtl
+from cegis.lang.scn import ScnChecker
+from cegis.lang.syntax import parse
+from cegis.runtime.mtl.formula import Formula, SpecFile
+from cegis.runtime.scenario import Scenario
+
+from cegis.diagnostics import CegisError, Diagnostic, Span
+
+Reader = Callable[[str], str | None]
+
+
+@dataclass
+class Checked:
+    """One checked document: findings, what it declares and sees, and what it compiles to."""
+
+    ctx: Context
+    module: MtlModule | None = None
+    scenario: Scenario | None = None
+    imported: list[Symbol] = field(default_factory=list)
+
+
+def language_of(file: str) -> str:
+    return "mtl" if str(file).endswith(".mtl") else "scn"
+
+
+def read_disk(path: str) -> str | None:
+    """A file's text, or None when it cannot be read as UTF-8."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+def check_text(
+    text: str, file: str, read: Reader = read_disk, language: str | None = None
+) -> Checked:
+    """Parse, check and compile the text of a .mtl or .scn document."""
+    language = language or language_of(file)
+    ctx = Context(file, text)
+    parsed = parse(text, language, file)
+    result = Checked(ctx)
+    if parsed.tree is None:
+        ctx.diagnostics.extend(parsed.diagnostics)
+        return result
+    tree = build(parsed.tree, text, file, language)
+    work = Context(file, text) if parsed.diagnostics else ctx
+    if language == "mtl":
+        result.module = check_mtl(tree, work)
+    else:
+        imports = _Imports(ctx, file, read)
+        checker = ScnChecker(work, imports.load)
+        checker.check(tree)
+        result.scenario = checker.scenario
+        result.imported = imports.symbols
+    if parsed.diagnostics:
+        ctx.diagnostics.extend(parsed.diagnostics)
+        ctx.symbols, ctx.references = work.symbols, work.references
+        result.scenario = None
+    return result
+
+
+class _Imports:
+    """Reads and checks the .mtl files a scenario imports (relative to the scenario)."""
+
+    def __init__(self, ctx: Context, file: str, read: Reader) -> None:
+        self.ctx = ctx
+        self.base = os.path.dirname(file)
+        self.read = read
+        self.symbols: list[Symbol] = []
+
+    def load(self, path: str, span: Span) -> MtlModule | None:
+        full = os.path.normpath(os.path.join(self.base, path))
+        if not path.endswith(".mtl"):
+            self.ctx.error(span, "E207", f"can only import .mtl files, not {path!r}")
+            return None
+        text = self.read(full)
+        if text is None:
+            self.ctx.error(span, "E207", f"cannot read {full}", "paths are relative to this file")
+            return None
+        checked = check_text(text, full, self.read, "mtl")
+        errors = [d for d in checked.ctx.diagnostics if d.is_error]
+        if errors:
+            first = errors[0]
+            self.ctx.error(
+                span,
+                "E208",
+                f"{path} has {len(errors)} error(s)",
+                f"{first.line}:{first.column}: {first.message}",
+            )
+        self.symbols += checked.ctx.symbols
+        return checked.module
+
+
+def _errors(checked: Checked, what: str) -> CegisError:
+    errors = [d for d in checked.ctx.diagnostics if d.is_error]
+    return CegisError(f"{checked.ctx.file}: {len(errors)} error(s) in {what}", errors)
+
+
+def _read_file(path: str | os.PathLike[str]) -> str:
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        raise CegisError(f"cannot read {path}: {error.strerror or error}") from error
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        diagnostic = not_utf8(str(path))
+        raise CegisError(diagnostic.format(), [diagnostic]) from error
+
+
+def not_utf8(file: str) -> Diagnostic:
+    from cegis.diagnostics import Severity
+
+    return Diagnostic(file, 1, 1, 1, 2, Severity.ERROR, "E105", "the file is not UTF-8 text")
+
+
+def load(path: str | os.PathLike[str]) -> Scenario:
+    """The compiled, checked scenario of a .scn file (its imports read relative to it).
+
+    Raises CegisError with every error found.
+    """
+    file = str(path)
+    checked = check_text(_read_file(file), file, read_disk, "scn")
+    if checked.scenario is None or checked.ctx.failed:
+        raise _errors(checked, "the scenario")
+    return checked.scenario
+
+
+def load_specs(path: str | os.PathLike[str]) -> SpecFile:
+    """The compiled specs of a .mtl file; raises CegisError with every error found."""
+    file = str(path)
+    checked = check_text(_read_file(file), file, read_disk, "mtl")
+    if checked.module is None or checked.ctx.failed:
+        raise _errors(checked, "the specs")
+    return checked.module.spec_file()
+
+
+def parse_formula(
+    text: str, signals: Mapping[str, str] | None = None, *, file: str = "<formula>"
+) -> Formula:
+    """One formula in .mtl syntax (RTAMT's STL syntax included) -> a runtime formula.
+
+    Free names are signals: with `signals` (name -> unit, "" for none) every name must be one
+    of them and units are checked; without it any name is a signal of unchecked unit.
+    Raises CegisError with positioned diagnostics.
+    """
+    ctx = Context(file, text)
+    parsed = parse(text, "mtl", file, start="formula_only")
+    if parsed.tree is None or parsed.diagnostics:
+        raise CegisError(parsed.diagnostics[0].format(), parsed.diagnostics)
+    node = build(parsed.tree, text, file, "mtl")
+    if signals is None:
+        scope = Scope({}, "signals", fallback=lambda name: Binding(ANY, name))
+    else:
+        scope = Scope({n: Binding(type_of_unit(u), n) for n, u in signals.items()}, "signals")
+    formula = FormulaCompiler(ctx, scope).compile(node)
+    errors = [d for d in ctx.diagnostics if d.is_error]
+    if errors:
+        raise CegisError(errors[0].format(), errors)
+    return formula

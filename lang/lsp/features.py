@@ -1,0 +1,265 @@
+"""The answers to LSP requests, computed from one document's Analysis (pure functions).
+
+The server looks up the Analysis and the text; everything here is a plain function of them, so it
+is tested without a client. Spans in other files (an imported .mtl) are turned into locations by
+`locate`, which the server supplies because only it knows the other files' texts and URIs.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from cegis.lang.analysis import Analysis, Symbol
+from cegis.lang.lsp.positions import LineIndex, contains
+from lsprotocol import types
+
+from cegis.diagnostics import Diagnostic, Severity, Span
+
+if TYPE_CHECKING:
+    from cegis.runtime.registry import Quantity, Registry
+
+Locate = Callable[[Span], types.Location | None]
+
+SEVERITIES = {
+    Severity.ERROR: types.DiagnosticSeverity.Error,
+    Severity.WARNING: types.DiagnosticSeverity.Warning,
+    Severity.INFO: types.DiagnosticSeverity.Information,
+}
+
+# Symbol.kind -> (completion item kind, document symbol kind)
+KINDS: dict[str, tuple[types.CompletionItemKind, types.SymbolKind]] = {
+    "scenario": (types.CompletionItemKind.Module, types.SymbolKind.Module),
+    "signal": (types.CompletionItemKind.Variable, types.SymbolKind.Variable),
+    "spec": (types.CompletionItemKind.Interface, types.SymbolKind.Interface),
+    "param": (types.CompletionItemKind.Constant, types.SymbolKind.Constant),
+    "agent": (types.CompletionItemKind.Class, types.SymbolKind.Object),
+    "perception": (types.CompletionItemKind.Property, types.SymbolKind.Property),
+    "controller": (types.CompletionItemKind.Class, types.SymbolKind.Class),
+    "controller_param": (types.CompletionItemKind.TypeParameter, types.SymbolKind.TypeParameter),
+    "control": (types.CompletionItemKind.Field, types.SymbolKind.Field),
+    "state": (types.CompletionItemKind.Variable, types.SymbolKind.Variable),
+    "observe": (types.CompletionItemKind.Variable, types.SymbolKind.Variable),
+}
+_DEFAULT_KIND = (types.CompletionItemKind.Text, types.SymbolKind.Variable)
+
+
+def to_diagnostics(analysis: Analysis, index: LineIndex) -> list[types.Diagnostic]:
+    """The diagnostics of the analysed document itself, in LSP form."""
+    return [_diagnostic(d, index) for d in analysis.diagnostics if d.file == analysis.file]
+
+
+def _diagnostic(diagnostic: Diagnostic, index: LineIndex) -> types.Diagnostic:
+    message = diagnostic.message
+    if diagnostic.hint:
+        message += f" (hint: {diagnostic.hint})"
+    return types.Diagnostic(
+        range=index.range(diagnostic.span),
+        severity=SEVERITIES.get(diagnostic.severity, types.DiagnosticSeverity.Error),
+        code=diagnostic.code,
+        source="cegis",
+        message=message,
+    )
+
+
+def _innermost(spans: Iterable[tuple[Span, Symbol]], line: int, column: int):
+    """The (span, symbol) whose span holds the position and is the shortest."""
+    found = [(span, symbol) for span, symbol in spans if contains(span, line, column)]
+    if not found:
+        return None
+    return min(found, key=lambda item: (item[0].end_line - item[0].line, _width(item[0])))
+
+
+def _width(span: Span) -> int:
+    return span.end_column - span.column if span.line == span.end_line else 1 << 30
+
+
+def symbol_at(analysis: Analysis, line: int, column: int) -> tuple[Span, Symbol] | None:
+    """The name under the cursor: a resolved use first, else a declaration of this document."""
+    own = [(s.span, s) for s in analysis.symbols if s.span.file == analysis.file]
+    used = [(r.span, r.symbol) for r in analysis.references if r.span.file == analysis.file]
+    return _innermost(used, line, column) or _innermost(own, line, column)
+
+
+def hover(analysis: Analysis, index: LineIndex, line: int, column: int) -> types.Hover | None:
+    """The declaration of the name under the cursor, e.g. `param d0 = Range(-0.4, 0.4) m`."""
+    found = symbol_at(analysis, line, column)
+    if found is None:
+        return None
+    span, symbol = found
+    language = "mtl" if symbol.span.file.endswith(".mtl") else "scn"
+    text = f"```{language}\n{symbol.detail}\n```"
+    if symbol.span.file != analysis.file:
+        text += f"\n\n{symbol.kind} of `{_basename(symbol.span.file)}`, line {symbol.span.line}"
+    else:
+        text += f"\n\n{symbol.kind.replace('_', ' ')}"
+    return types.Hover(
+        contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value=text),
+        range=index.range(span),
+    )
+
+
+def _basename(path: str) -> str:
+    return re.split(r"[\\/]", path)[-1]
+
+
+def definition(analysis: Analysis, line: int, column: int, locate: Locate) -> list[types.Location]:
+    """Where the name under the cursor is declared (possibly in an imported file)."""
+    found = symbol_at(analysis, line, column)
+    if found is None:
+        return []
+    location = locate(found[1].span)
+    return [location] if location is not None else []
+
+
+def document_symbols(analysis: Analysis, index: LineIndex) -> list[types.DocumentSymbol]:
+    """The names this document declares, in the order they appear."""
+    own = sorted(
+        (s for s in analysis.symbols if s.span.file == analysis.file),
+        key=lambda s: (s.span.line, s.span.column),
+    )
+    result = []
+    for symbol in own:
+        where = index.range(symbol.span)
+        result.append(
+            types.DocumentSymbol(
+                name=symbol.name or "?",
+                kind=KINDS.get(symbol.kind, _DEFAULT_KIND)[1],
+                range=where,
+                selection_range=where,
+                detail=symbol.detail,
+            )
+        )
+    return result
+
+
+@dataclass(frozen=True)
+class Names:
+    """The registry's names a scenario can use, for completion after `world`, `new`, `perception`
+    and `<agent>.`: name -> one-line documentation."""
+
+    worlds: Mapping[str, str]
+    agent_kinds: Mapping[str, str]
+    perception: Mapping[str, str]
+    observables: Mapping[str, Mapping[str, str]]  # agent kind or "road"/"cones"... -> name -> doc
+
+
+NO_NAMES = Names({}, {}, {}, {})
+
+
+def registry_names(registry: Registry) -> Names:
+    """The completion names of a runtime registry (its worlds, agent kinds, perception modules
+    and the observables of each agent kind and world object such as `road`)."""
+    observables: dict[str, dict[str, str]] = {
+        kind.name: {q.name: _quantity_doc(q) for q in kind.observables}
+        for kind in registry.agent_kinds.values()
+    }
+    for world in registry.worlds.values():
+        for quantity in world.observables:
+            owner, _, name = quantity.name.partition(".")
+            if name:
+                observables.setdefault(owner, {})[name] = _quantity_doc(quantity)
+    return Names(
+        worlds={name: info.doc for name, info in registry.worlds.items()},
+        agent_kinds={name: info.doc for name, info in registry.agent_kinds.items()},
+        perception={
+            name: f"estimates {info.estimates} ({info.unit or 'no unit'}): {info.doc}"
+            for name, info in registry.perception.items()
+        },
+        observables=observables,
+    )
+
+
+def _quantity_doc(quantity: Quantity) -> str:
+    unit = f"[{quantity.unit}]" if quantity.unit else "[no unit]"
+    return f"{unit} {quantity.doc}".strip()
+
+
+_WORLD = re.compile(r"^\s*world\s+[\w.]*$")
+_NEW = re.compile(r"\bnew\s+\w*$")
+_PERCEPTION = re.compile(r"^\s*perception\s+\w*$")
+_REQUIRE = re.compile(r"^\s*require\b[\w\s,]*$")
+_ATTRIBUTE = re.compile(r"\b(\w+)\.\w*$")
+_AGENT_KIND = re.compile(r"\bnew\s+(\w+)")
+_AFTER_QUANTITY = re.compile(r"((?<![\w.])\d+\.?\d*(?:[eE][-+]?\d+)?|[)\]])[ \t]*[A-Za-z_]*$")
+
+
+def completion(
+    analysis: Analysis,
+    line_text: str,
+    keywords: Iterable[str],
+    names: Names,
+    functions: Iterable[str] = (),
+    units: Mapping[str, str] | None = None,
+) -> list[types.CompletionItem]:
+    """What can be typed at the end of `line_text` (the line up to the cursor).
+
+    After `world`, `new` and `perception`: the registry's names; after `require`: the specs in
+    scope; after `<name>.`: that agent's (or world object's) observables; in a comment: nothing;
+    elsewhere the keywords, the names in scope and the expression functions, led by the `units`
+    (name -> meaning) right after a number or a closing bracket.
+    """
+    if "#" in line_text:
+        return []
+    if _WORLD.search(line_text):
+        return _items(names.worlds, types.CompletionItemKind.Module)
+    if _NEW.search(line_text):
+        return _items(names.agent_kinds, types.CompletionItemKind.Class)
+    if _PERCEPTION.search(line_text):
+        return _items(names.perception, types.CompletionItemKind.Module)
+    scope = _unique(analysis.scope)
+    if _REQUIRE.search(line_text):
+        return [_symbol_item(s) for s in scope if s.kind == "spec"]
+    attribute = _ATTRIBUTE.search(line_text)
+    if attribute:
+        return _items(
+            _observables(attribute.group(1), scope, names), types.CompletionItemKind.Field
+        )
+    items = []
+    if units and _AFTER_QUANTITY.search(line_text):
+        items = _items(units, types.CompletionItemKind.Unit)
+        for item in items:
+            item.sort_text = f"0{item.label}"
+    items += [_symbol_item(s) for s in scope]
+    taken = {s.name for s in scope}
+    for name in functions:
+        if name not in taken:
+            taken.add(name)
+            items.append(types.CompletionItem(label=name, kind=types.CompletionItemKind.Function))
+    for word in keywords:
+        if word not in taken:
+            taken.add(word)
+            items.append(types.CompletionItem(label=word, kind=types.CompletionItemKind.Keyword))
+    return items
+
+
+def _unique(symbols: Iterable[Symbol]) -> list[Symbol]:
+    seen: dict[str, Symbol] = {}
+    for symbol in symbols:
+        seen.setdefault(symbol.name, symbol)
+    return list(seen.values())
+
+
+def _observables(target: str, scope: list[Symbol], names: Names) -> Mapping[str, str]:
+    for symbol in scope:
+        if symbol.name == target and symbol.kind == "agent":
+            kind = _AGENT_KIND.search(symbol.detail)
+            return names.observables.get(kind.group(1), {}) if kind else {}
+    return names.observables.get(target, {})
+
+
+def _items(table: Mapping[str, str], kind: types.CompletionItemKind) -> list[types.CompletionItem]:
+    return [
+        types.CompletionItem(label=name, kind=kind, documentation=doc or None)
+        for name, doc in table.items()
+    ]
+
+
+def _symbol_item(symbol: Symbol) -> types.CompletionItem:
+    return types.CompletionItem(
+        label=symbol.name,
+        kind=KINDS.get(symbol.kind, _DEFAULT_KIND)[0],
+        detail=symbol.detail,
+    )

@@ -1,0 +1,129 @@
+"""Where episodes run: one seam, concurrent.futures.Executor, with two engines behind it.
+
+- local: a process pool (spawn context: each worker starts clean and owns one simulator client),
+  one worker per core by default;
+- dask: a Dask distributed cluster via `Client(address).get_executor()`; without an address a
+  LocalCluster is started on 127.0.0.1 only (no dashboard), so nothing listens elsewhere.
+
+`Engine.recover()` replaces a local pool whose worker died or hung (a process pool cannot cancel a
+running task); on Dask the cluster itself restarts dead workers, and a hung task is abandoned.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import Executor, ProcessPoolExecutor
+from typing import Any
+
+from cegis.diagnostics import CegisError
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _worker_start() -> None:
+    """In each local worker: whatever a simulator prints to stdout goes to stderr, so the
+    command's own output stays clean."""
+    os.dup2(2, 1)
+
+
+class Engine:
+    """An executor plus how many tasks it runs at once."""
+
+    kind: str = ""
+    executor: Executor
+    capacity: int
+
+    def recover(self) -> None:
+        """Make the executor usable again after a worker crash or hang."""
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=True)
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class LocalEngine(Engine):
+    """A spawn-context process pool of `workers` processes."""
+
+    kind = "local"
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.capacity = workers or default_workers()
+        if self.capacity < 1:
+            raise CegisError(f"--workers must be at least 1, got {self.capacity}")
+        self.executor = self._pool()
+
+    def _pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.capacity,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_worker_start,
+        )
+
+    def recover(self) -> None:
+        """Kill every worker of the current pool (running tasks cannot be cancelled otherwise)
+        and start a fresh pool."""
+        pool = self.executor
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.kill()
+        pool.shutdown(wait=True, cancel_futures=True)
+        self.executor = self._pool()
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskEngine(Engine):
+    """A Dask distributed client; a loopback LocalCluster of `workers` when no address is given."""
+
+    kind = "dask"
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise CegisError("--executor dask needs the 'distributed' package") from None
+        self._cluster: Any = None
+        try:
+            if scheduler is None:
+                self._cluster = LocalCluster(
+                    n_workers=workers or default_workers(),
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                )
+                self.client = Client(self._cluster)
+            else:
+                self.client = Client(scheduler, timeout="10s")
+        except OSError as error:
+            raise CegisError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
+        self.executor = self.client.get_executor(pure=False)
+        self.capacity = max(1, sum(self.client.nthreads().values()))
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def open_engine(kind: str, workers: int | None = None, scheduler: str | None = None) -> Engine:
+    """The engine `kind` ("local" or "dask")."""
+    if kind == "local":
+        if scheduler is not None:
+            raise CegisError("--scheduler needs --executor dask")
+        return LocalEngine(workers)
+    if kind == "dask":
+        return DaskEngine(scheduler, workers)
+    raise CegisError(f"unknown executor {kind!r}; choose local or dask")

@@ -1,0 +1,97 @@
+"""Campaign progress on stderr: a rich bar on a terminal, plain periodic lines otherwise."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import IO, Any
+
+from cegis.runtime.falsify.store import Sample
+
+
+class _Tally:
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.done = 0
+        self.counterexamples = 0
+        self.errors = 0
+        self.best = math.inf
+        self.fresh = 0
+        self.started = time.monotonic()
+
+    def add(self, sample: Sample, fresh: bool) -> None:
+        self.done += 1
+        self.fresh += fresh
+        self.counterexamples += sample.violated
+        self.errors += sample.status != "ok"
+        values = [r for r in sample.robustness.values() if not math.isnan(r)]
+        self.best = min([self.best, *values])
+
+    def rate(self) -> float:
+        elapsed = time.monotonic() - self.started
+        return self.fresh / elapsed if elapsed > 0 else 0.0
+
+    def line(self) -> str:
+        return (
+            f"{self.done}/{self.total} samples, {self.counterexamples} counterexamples, "
+            f"{self.errors} errors, best robustness {self.best:.4g}, {self.rate():.2f} sims/s"
+        )
+
+
+class PlainProgress:
+    """One line every `every` seconds (and a last one at the end)."""
+
+    def __init__(self, total: int, stream: IO[str] | None = None, every: float = 10.0) -> None:
+        self.tally = _Tally(total)
+        self.stream = stream or sys.stderr
+        self.every = every
+        self._last = time.monotonic()
+
+    def __call__(self, sample: Sample, fresh: bool = True) -> None:
+        self.tally.add(sample, fresh)
+        if time.monotonic() - self._last >= self.every:
+            self._last = time.monotonic()
+            print(f"falsify: {self.tally.line()}", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        print(f"falsify: {self.tally.line()}", file=self.stream, flush=True)
+
+
+class RichProgress:
+    """A live bar: samples done, counterexamples, best robustness, simulations per second."""
+
+    def __init__(self, total: int) -> None:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+        self.tally = _Tally(total)
+        self._progress = Progress(
+            TextColumn("falsify"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[status]}"),
+            console=Console(stderr=True),
+            transient=False,
+        )
+        self._task = self._progress.add_task("falsify", total=total, status="")
+        self._progress.start()
+
+    def __call__(self, sample: Sample, fresh: bool = True) -> None:
+        self.tally.add(sample, fresh)
+        t = self.tally
+        status = f"{t.counterexamples} cex  best {t.best:.4g}  {t.rate():.2f} sims/s" + (
+            f"  {t.errors} errors" if t.errors else ""
+        )
+        self._progress.update(self._task, completed=t.done, status=status)
+
+    def close(self) -> None:
+        self._progress.stop()
+
+
+def progress_for(total: int, stream: Any = None) -> PlainProgress | RichProgress:
+    """A rich bar when stderr is a terminal, plain lines otherwise."""
+    stream = stream or sys.stderr
+    if stream.isatty():
+        return RichProgress(total)
+    return PlainProgress(total, stream)

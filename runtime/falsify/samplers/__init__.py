@@ -1,0 +1,68 @@
+"""Samplers for falsification: one interface (`Sampler`), one registry (`SAMPLERS`).
+
+A new sampler is a `Sampler` subclass registered with `register_sampler(name, cls)`; the
+campaign and the CLI find it by name and need no change.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from cegis.runtime.falsify.samplers.annealing import AnnealingSampler
+from cegis.runtime.falsify.samplers.base import Assignment, Sampler
+from cegis.runtime.falsify.samplers.bayesian import BayesianSampler
+from cegis.runtime.falsify.samplers.cross_entropy import CrossEntropySampler
+from cegis.runtime.falsify.samplers.sequences import HaltonSampler, RandomSampler, SobolSampler
+from cegis.runtime.scenario import ParamSpace
+
+from cegis.diagnostics import CegisError
+
+SAMPLERS: dict[str, type[Sampler]] = {
+    "random": RandomSampler,
+    "halton": HaltonSampler,
+    "sobol": SobolSampler,
+    "cross-entropy": CrossEntropySampler,
+    "annealing": AnnealingSampler,
+    "bayesian": BayesianSampler,
+}
+
+
+def register_sampler(name: str, cls: type[Sampler]) -> None:
+    """Make `cls` available to campaigns and `cegis falsify --sampler NAME`."""
+    if not (isinstance(cls, type) and issubclass(cls, Sampler)):
+        raise TypeError(f"{cls!r} is not a Sampler subclass")
+    SAMPLERS[name] = cls
+
+
+def sampler_class(name: str) -> type[Sampler]:
+    """The registered sampler class called `name`, or a CegisError listing the choices."""
+    try:
+        return SAMPLERS[name]
+    except KeyError:
+        raise CegisError(
+            f"unknown sampler {name!r}; choose one of {', '.join(sorted(SAMPLERS))}"
+        ) from None
+
+
+def make_sampler(
+    name: str, space: ParamSpace, seed: int | np.random.Generator = 0, **params: Any
+) -> Sampler:
+    """A new sampler of the registered kind `name` over `space`."""
+    return sampler_class(name)(space, seed, **params)
+
+
+__all__ = [
+    "SAMPLERS",
+    "AnnealingSampler",
+    "Assignment",
+    "BayesianSampler",
+    "CrossEntropySampler",
+    "HaltonSampler",
+    "RandomSampler",
+    "Sampler",
+    "SobolSampler",
+    "make_sampler",
+    "register_sampler",
+    "sampler_class",
+]

@@ -1,0 +1,1 @@
+"""The simulator side of cegis: PyBullet worlds, vehicles, cameras, perception, one episode."""

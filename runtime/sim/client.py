@@ -1,0 +1,58 @@
+"""The one PyBullet client of this process, connected on first use.
+
+PyBullet keeps one physics server per client; a child forked after connecting would share a copy
+of the parent's world, and connect/disconnect cycles leak memory. So each process connects once,
+lazily, and every episode rebuilds its world with `resetSimulation` (bitwise reproducible).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from functools import cache
+from types import ModuleType
+
+
+def _quiet_import() -> ModuleType:
+    """Import pybullet with C-level stdout closed: it prints a build-time line there, which would
+    corrupt the output of commands that print JSON."""
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            import pybullet
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return pybullet
+
+
+def pybullet() -> ModuleType:
+    """The pybullet module (imported quietly)."""
+    return _quiet_import()
+
+
+@cache
+def _connect(pid: int) -> int:
+    p = pybullet()
+    return p.connect(p.DIRECT)
+
+
+def client() -> int:
+    """This process's physics client id (DIRECT mode: headless, TinyRenderer)."""
+    return _connect(os.getpid())
+
+
+def reset(time_step: float) -> int:
+    """An empty world with gravity and a fixed time step; returns the client id."""
+    p = pybullet()
+    cid = client()
+    p.resetSimulation(physicsClientId=cid)
+    p.setGravity(0, 0, -9.81, physicsClientId=cid)
+    p.setPhysicsEngineParameter(
+        fixedTimeStep=time_step, numSubSteps=1, deterministicOverlappingPairs=1, physicsClientId=cid
+    )
+    return cid

@@ -1,0 +1,124 @@
+"""`cone_detector`: the front camera image -> a small CNN that finds cone pixels -> the bounding
+box of the detected pixels -> distance to the cones from the box height; +inf when the network
+finds no cone (too far, too small, or simply missed).
+
+The distance is d_hat = a / h + b for a box h pixels tall, a and b fitted by least squares on
+the training frames' true boxes (pinhole geometry says d ~ focal * cone height / h minus the
+camera-to-bumper offset). The network decides which pixels are cones, so anything cone-coloured
+near the cones (an orange broken-down car) can stretch the box and shorten d_hat: errors that
+come from the images, as the paper's case study II shows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from cegis.runtime.sim.camera import CameraSpec
+from cegis.runtime.sim.perception.base import CameraModule, Sensors
+
+from cegis.diagnostics import CegisError
+
+WEIGHTS = "cone_detector.pt"
+MIN_PIXELS = 2  # fewer detected pixels than this is no detection
+
+
+@dataclass
+class ConeModel:
+    """A trained detector: the network, the box-to-distance fit, and how it was trained."""
+
+    net: object  # ConeNet
+    distance: tuple[float, float]  # (a, b): d_hat = a / box height (px at the reference height) + b
+    reference_height: int  # image height the fit was made at; box heights scale with it
+    threshold: float = 0.5
+    info: dict = field(default_factory=dict)
+
+    def box(self, rgb: np.ndarray) -> tuple[int, int, int, int] | None:
+        """(top, left, bottom, right) of the detected cone pixels, or None."""
+        import torch
+        from cegis.runtime.sim.perception.cone_net import to_tensor
+
+        with torch.no_grad():
+            logits = self.net(to_tensor(rgb))[0].numpy()
+        mask = logits > math.log(self.threshold / (1 - self.threshold))
+        if mask.sum() < MIN_PIXELS:
+            return None
+        rows = np.flatnonzero(mask.any(axis=1))
+        cols = np.flatnonzero(mask.any(axis=0))
+        return int(rows[0]), int(cols[0]), int(rows[-1]), int(cols[-1])
+
+    def distance_of(self, box_height: float, image_height: int) -> float:
+        a, b = self.distance
+        return max(a / (box_height * self.reference_height / image_height) + b, 0.0)
+
+    def save(self, path: Path) -> None:
+        import torch
+
+        torch.save(
+            {
+                "state_dict": self.net.state_dict(),
+                "channels": list(self.net_channels()),
+                "distance": list(self.distance),
+                "reference_height": self.reference_height,
+                "threshold": self.threshold,
+                "info": self.info,
+            },
+            path,
+        )
+
+    def net_channels(self) -> tuple[int, ...]:
+        convs = [m for m in self.net.layers if hasattr(m, "out_channels")]
+        return tuple(m.out_channels for m in convs[:-1])
+
+    @classmethod
+    def load(cls, path: Path | None = None) -> ConeModel:
+        import torch
+        from cegis.runtime.sim.perception.cone_net import ConeNet
+
+        source = path or resources.files("cegis.runtime.sim").joinpath("weights", WEIGHTS)
+        with source.open("rb") as stream:
+            record = torch.load(stream, weights_only=True)
+        net = ConeNet(tuple(record["channels"]))
+        net.load_state_dict(record["state_dict"])
+        net.eval()
+        return cls(
+            net,
+            tuple(record["distance"]),
+            int(record["reference_height"]),
+            float(record["threshold"]),
+            dict(record["info"]),
+        )
+
+
+@cache
+def shipped_model() -> ConeModel:
+    """The shipped weights, loaded once per process."""
+    import torch
+
+    torch.set_num_threads(1)  # episodes run in parallel worker processes: one thread each
+    try:
+        return ConeModel.load()
+    except (OSError, KeyError, RuntimeError) as error:
+        raise CegisError(f"cone_detector: cannot load its weights: {error}") from error
+
+
+class ConeDetector(CameraModule):
+    """d_hat (m, from the ego's front bumper to the cone line) or +inf."""
+
+    default_camera = CameraSpec(width=128, height=96)
+
+    def __init__(self, options: Mapping[str, float] | None = None) -> None:
+        super().__init__(options)
+        self.model = shipped_model()
+
+    def estimate(self, sensors: Sensors) -> float:
+        box = self.model.box(sensors.frame.rgb)
+        if box is None:
+            return math.inf
+        top, _, bottom, _ = box
+        return self.model.distance_of(bottom - top + 1, sensors.frame.camera.height)

@@ -1,0 +1,228 @@
+"""The built-in worlds: pybullet.straight_road (case study I) and pybullet.cone_blockade (II)."""
+
+from __future__ import annotations
+
+import colorsys
+import math
+from collections.abc import Mapping, Sequence
+
+from cegis.runtime.scenario import Value
+from cegis.runtime.sim import props
+from cegis.runtime.sim.camera import CameraSpec, Frame, render
+from cegis.runtime.sim.client import pybullet
+from cegis.runtime.sim.road import GROUND_GROUP, Road
+from cegis.runtime.sim.vehicle import (
+    FRONT_OVERHANG,
+    LENGTH,
+    REAR_OVERHANG,
+    WHEELBASE,
+    Car,
+    Pose,
+    paint,
+)
+from cegis.runtime.sim.world import AgentSetup, World, agent_of_kind, the_ego
+
+from cegis.diagnostics import CegisError
+
+_INVISIBLE = (1.0, 1.0, 1.0, 0.0)
+_CAR_GROUP = 2  # cars collide with the ground, never with each other
+
+
+def _number(properties: Mapping[str, Value], name: str, default: float) -> float:
+    value = properties.get(name, default)
+    if isinstance(value, str):
+        raise CegisError(f"property {name} must be a number, not {value!r}")
+    return float(value)
+
+
+class StraightRoad(World):
+    """A straight road along +x with `lanes` lanes; cars start at x = 0 (or where placed)."""
+
+    def __init__(self, cid: int, properties: Mapping[str, Value], agents: Sequence[AgentSetup]):
+        super().__init__(cid, properties, agents)
+        lanes = int(_number(properties, "lanes", 3))
+        if lanes < 1:
+            raise CegisError(f"property lanes must be at least 1, not {lanes}")
+        self.road = Road(
+            lanes=lanes,
+            lane_width=_number(properties, "lane_width", 3.5),
+            light=_number(properties, "light", 1.0),
+            asphalt=_number(properties, "asphalt", 0.28),
+        )
+        self.road.build(cid)
+        self.time = 0.0
+        self.ego_name = the_ego(agents).name
+        self.cars: dict[str, Car] = {}
+        self.lanes: dict[str, int] = {}
+        for agent in agents:
+            if agent.kind == "Car":
+                self._add_car(agent)
+        self.ego = self.cars[self.ego_name]
+        paint(cid, self.ego.body, _INVISIBLE)
+
+    def _lane(self, agent: AgentSetup) -> int:
+        lane = int(_number(agent.properties, "lane", 0))
+        if not 0 <= lane < self.road.lanes:
+            raise CegisError(f"{agent.name}: lane {lane} is not one of 0..{self.road.lanes - 1}")
+        return lane
+
+    def _add_car(self, agent: AgentSetup, x: float = 0.0) -> Car:
+        lane = self._lane(agent)
+        pose = Pose(
+            x,
+            self.road.lane_center(lane) + _number(agent.properties, "lane_offset", 0.0),
+            _number(agent.properties, "heading", 0.0),
+        )
+        speed = _number(agent.properties, "speed", 0.0)
+        car = Car(self.cid, pose, speed)
+        _only_ground(self.cid, car.body)
+        self.cars[agent.name] = car
+        self.lanes[agent.name] = lane
+        return car
+
+    def apply(self, controls: Mapping[str, float]) -> None:
+        self.ego.command(steer=controls.get("steer", 0.0), brake=controls.get("brake", 0.0))
+
+    def advance(self, duration: float) -> None:
+        p = pybullet()
+        steps = max(1, int(round(duration / self.physics_dt)))
+        for _ in range(steps):
+            for car in self.cars.values():
+                car.before_step(self.physics_dt)
+            p.stepSimulation(physicsClientId=self.cid)
+        self.time += steps * self.physics_dt
+
+    def observables(self) -> dict[str, float]:
+        values = {"road.heading": 0.0}
+        for name, car in self.cars.items():
+            pose = car.pose()
+            values[f"{name}.lane_offset"] = pose.y - self.road.lane_center(self.lanes[name])
+            values[f"{name}.heading"] = pose.yaw
+            values[f"{name}.speed"] = car.speed()
+            values[f"{name}.x"] = pose.x
+            values[f"{name}.y"] = pose.y
+        return values
+
+    def render(self, camera: CameraSpec) -> Frame:
+        return render(self.cid, camera, self.ego.pose())
+
+
+class ConeBlockade(StraightRoad):
+    """Cones across lanes 0 and 1 with a broken-down car behind them, traffic at a constant speed
+    in the free lanes, and a follower behind the ego that brakes for the cones.
+
+    The follower knows where the cones are and does not react to the ego: it aims to stop with
+    its front bumper `FOLLOWER_STOP` m before the cone line, holding its speed until the constant
+    deceleration that stops it there reaches `FOLLOWER_DECEL`, then braking with exactly the
+    deceleration needed. So the ego must stop between 0.5 m and `FOLLOWER_STOP - LENGTH - 0.5`
+    = 3.5 m before the cones, and braking much earlier or softer than the follower expects gets
+    it rear-ended, while braking too late hits the cones (the point of case study II).
+    """
+
+    FOLLOWER_STOP = LENGTH + 4.0  # m
+    FOLLOWER_DECEL = 4.0  # m/s^2
+    CONES = 6
+    CAR_BEHIND_CONES = 7.0  # m from the cone line to the broken car's centre
+    TRAFFIC_SPACING = 30.0  # m between the cars of the free lanes
+
+    def __init__(self, cid: int, properties: Mapping[str, Value], agents: Sequence[AgentSetup]):
+        settings = {"lanes": 3, **properties}
+        super().__init__(cid, settings, agents)
+        if self.road.lanes < 3:
+            raise CegisError("pybullet.cone_blockade needs at least 3 lanes (2 blocked, 1 free)")
+        ego = self.ego.pose()
+        self.blockade = agent_of_kind(agents, "Blockade")
+        distance = _placed(self.blockade, "ahead", self.ego_name, 50.0)
+        self.cone_x = ego.x + WHEELBASE + FRONT_OVERHANG + distance
+        self._add_cones(cid)
+        hue = _number(self.blockade.properties if self.blockade else {}, "car_hue", 0.6)
+        yaw = _number(self.blockade.properties if self.blockade else {}, "car_yaw", 0.0)
+        self._add_broken_car(cid, hue, yaw)
+        self.follower_name: str | None = None
+        follower = agent_of_kind(agents, "Follower")
+        if follower is not None:
+            gap = _placed(follower, "behind", self.ego_name, 10.0)
+            x = ego.x - REAR_OVERHANG - gap - FRONT_OVERHANG - WHEELBASE
+            setup = AgentSetup(
+                follower.name, "Car", {"lane": self.lanes[self.ego_name], **follower.properties}
+            )
+            self._add_car(setup, x)
+            paint(cid, self.cars[follower.name].body, _INVISIBLE)  # no camera looks back
+            self.follower_name = follower.name
+        self.traffic_speed = _number(properties, "traffic_speed", 12.0)
+        self.traffic: list[tuple[int, float, float]] = []  # body, x at t = 0, y
+        for lane in range(2, self.road.lanes):
+            for k in range(-1, 3):
+                x0 = ego.x + k * self.TRAFFIC_SPACING + 9.0 * lane
+                pose = Pose(x0, self.road.lane_center(lane), 0.0)
+                body = props.add_car(cid, pose, _TRAFFIC_RGB[(k + lane) % len(_TRAFFIC_RGB)])
+                self.traffic.append((body, x0, pose.y))
+
+    def _add_cones(self, cid: int) -> None:
+        shape = props.cone_shape(cid)
+        width = 2 * self.road.lane_width
+        self.cone_bodies = [
+            props.add_cone(cid, shape, self.cone_x, 0.4 + i * (width - 0.8) / (self.CONES - 1))
+            for i in range(self.CONES)
+        ]
+
+    def _add_broken_car(self, cid: int, hue: float, yaw: float) -> None:
+        if not 0.0 <= hue <= 1.0:
+            raise CegisError(f"car_hue must lie in [0, 1], not {hue:g}")
+        pose = Pose(self.cone_x + self.CAR_BEHIND_CONES, self.road.lane_width * 0.8, yaw)
+        self.broken_car = props.add_car(cid, pose, colorsys.hsv_to_rgb(hue, 0.85, 0.9))
+
+    def apply(self, controls: Mapping[str, float]) -> None:
+        super().apply(controls)
+        if self.follower_name is not None:
+            self._drive_follower()
+
+    def _drive_follower(self) -> None:
+        follower = self.cars[self.follower_name]
+        front = follower.pose().x + WHEELBASE + FRONT_OVERHANG
+        room = self.cone_x - self.FOLLOWER_STOP - front
+        speed = max(follower.speed(), 0.0)
+        needed = speed * speed / (2 * room) if room > 0 else math.inf
+        braking = follower.brake_command > 0 or needed >= self.FOLLOWER_DECEL
+        follower.command(brake=needed if braking else 0.0)
+
+    def advance(self, duration: float) -> None:
+        super().advance(duration)
+        for body, x0, y in self.traffic:
+            x = x0 + self.traffic_speed * self.time
+            props.move(self.cid, body, Pose(x, y, 0.0))
+
+    def observables(self) -> dict[str, float]:
+        values = super().observables()
+        ego = self.ego.pose()
+        front = ego.x + (WHEELBASE + FRONT_OVERHANG) * math.cos(ego.yaw)
+        name = self.blockade.name if self.blockade else "blockade"
+        values[f"{name}.distance"] = self.cone_x - front
+        if self.follower_name is not None:
+            follower = self.cars[self.follower_name].pose()
+            rear = ego.x - REAR_OVERHANG * math.cos(ego.yaw)
+            values[f"{self.follower_name}.gap"] = rear - (
+                follower.x + (WHEELBASE + FRONT_OVERHANG) * math.cos(follower.yaw)
+            )
+        return values
+
+
+_TRAFFIC_RGB = ((0.15, 0.25, 0.7), (0.85, 0.85, 0.85), (0.3, 0.3, 0.32))
+
+
+def _placed(agent: AgentSetup | None, relation: str, reference: str, default: float) -> float:
+    """The distance of `agent`'s placement (`relation` of `reference`), or `default`."""
+    if agent is None or agent.placement is None:
+        return default
+    rel, ref, distance = agent.placement
+    if rel != relation or ref != reference:
+        raise CegisError(
+            f"{agent.name} must be placed {relation} of {reference}, not {rel} of {ref}"
+        )
+    return distance
+
+
+def _only_ground(cid: int, body: int) -> None:
+    p = pybullet()
+    for link in range(-1, p.getNumJoints(body, physicsClientId=cid)):
+        p.setCollisionFilterGroupMask(body, link, _CAR_GROUP, GROUND_GROUP, physicsClientId=cid)

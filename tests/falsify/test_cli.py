@@ -1,0 +1,91 @@
+"""`cegis falsify` end to end on a short, low-resolution lane-keeping scenario, and its errors."""
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from cegis.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def scenario(tmp_path_factory):
+    """scenarios/lane.scn with a 0.5 s horizon, its import made absolute."""
+    text = (ROOT / "scenarios" / "lane.scn").read_text()
+    text = text.replace('import "../specs/lane.mtl"', f'import "{ROOT / "specs" / "lane.mtl"}"')
+    text = text.replace("terminate after 4 s", "terminate after 0.5 s")
+    path = tmp_path_factory.mktemp("scn") / "lane_short.scn"
+    path.write_text(text)
+    return path
+
+
+def falsify(scenario, out, *extra):
+    return main(
+        ["falsify", str(scenario), "--budget", "6", "--seed", "3", "--out", str(out)]
+        + ["--workers", "2", "--camera", "32x24", "--batch", "3", *extra]
+    )
+
+
+def test_a_campaign_writes_its_summary_table_and_store_and_resumes(scenario, tmp_path, capsys):
+    out = tmp_path / "run"
+    code = falsify(scenario, out, "--sampler", "halton", "--controller", "p1=-0.6,p2=-1")
+    summary = json.loads((out / "falsification.json").read_text())
+    assert code == (1 if summary["counterexamples"] else 0)
+    assert summary["simulations"] == 6 and summary["sampler"] == "halton"
+    assert summary["seed"] == 3 and summary["controller"] == {"p1": -0.6, "p2": -1.0}
+    assert summary["param_units"]["v0"] == "km/h" and "declared" in summary["units"]
+    rows = list(csv.DictReader((out / "samples.csv").read_text().splitlines()))
+    assert len(rows) == 6
+    speeds = [float(r["v0 [km/h]"]) for r in rows]
+    assert all(15 <= v <= 25 for v in speeds)  # shown in the declared unit, not m/s
+    assert sum(int(r["violated"]) for r in rows) == summary["counterexamples"]
+    for cex in summary["counterexample_samples"]:
+        assert 15 <= cex["params"]["v0"] <= 25 and cex["violated"]
+    lowest = min(float(r[k]) for r in rows for k in ("rho_bounded", "rho_settles"))
+    assert summary["min_robustness"] == pytest.approx(lowest)
+    assert "pybullet build time" not in capsys.readouterr().out  # workers keep stdout clean
+
+    again = falsify(scenario, out, "--sampler", "halton", "--controller", "p1=-0.6,p2=-1")
+    assert again == 2 and "pass --resume" in capsys.readouterr().err
+    resumed = falsify(
+        scenario, out, "--sampler", "halton", "--controller", "p1=-0.6,p2=-1", "--resume"
+    )
+    assert resumed == code
+    assert "6/6 samples" in capsys.readouterr().err
+    assert (
+        json.loads((out / "falsification.json").read_text())["counterexamples"]
+        == (summary["counterexamples"])
+    )
+    other = falsify(
+        scenario, out, "--sampler", "random", "--controller", "p1=-0.6,p2=-1", "--resume"
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert other == 2 and len(err) == 1 and "differs in sampler" in err[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--controller", "p3=1"], "has no parameter 'p3' (p1, p2)"),
+        (["--controller", "p1=2"], "p1 = 2 is outside [-6, 0]"),
+        (["--controller", "p1"], "'p1' is not NAME=VALUE"),
+        (["--controller", "p1=abc"], "p1='abc' is not a number"),
+        (["--sampler", "bo"], "unknown sampler 'bo'"),
+        (["--budget", "0"], "--budget must be at least 1"),
+        (["--camera", "big"], "is not WIDTHxHEIGHT"),
+        (["--resume"], "no campaign to resume"),
+        (["--executor", "local", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler needs"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(scenario, tmp_path, capsys, args, message):
+    assert falsify(scenario, tmp_path / "bad", *args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_a_missing_scenario_is_exit_2(tmp_path, capsys):
+    assert main(["falsify", str(tmp_path / "nope.scn"), "--out", str(tmp_path / "o")]) == 2
+    assert "no such scenario file" in capsys.readouterr().err

@@ -1,0 +1,66 @@
+"""Kill a real campaign process with SIGKILL mid-run, resume it, and get exactly the store an
+uninterrupted campaign with the same seed writes."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from cegis.runtime.falsify.campaign import Campaign
+from cegis.runtime.falsify.executors import LocalEngine
+from cegis.runtime.falsify.store import Store
+from falsify_helpers import KILL_CONFIG, kill_problem
+
+HELPERS = Path(__file__).with_name("falsify_helpers.py")
+
+
+def snapshot(path):
+    with Store(path) as store:
+        samples = [(s.index, s.params, s.robustness, s.status, s.error) for s in store.samples()]
+        traces = [t.to_json() for t in store.counterexamples()]
+        return samples, traces, store.config()
+
+
+def _count(path):
+    if not path.exists():
+        return 0
+    try:
+        with Store(path) as store:
+            return len(store.samples())
+    except Exception:  # the store is being created right now
+        return 0
+
+
+def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
+    killed = tmp_path / "killed.sqlite"
+    child = subprocess.Popen(
+        [sys.executable, str(HELPERS), str(killed), "0.15", "fresh"],
+        start_new_session=True,  # its own process group: the kill takes its workers too
+    )
+    deadline = time.monotonic() + 120
+    try:
+        # Kill inside a batch (some of its samples stored, some running) after a few batches.
+        while child.poll() is None and time.monotonic() < deadline:
+            count = _count(killed)
+            if count >= 10 and count % KILL_CONFIG.batch:
+                break
+            time.sleep(0.02)
+    finally:
+        os.killpg(child.pid, signal.SIGKILL)
+        child.wait()
+    done_before = _count(killed)
+    assert 10 <= done_before < KILL_CONFIG.budget, "the kill must land mid-campaign"
+    assert done_before % KILL_CONFIG.batch, "the kill must land inside a batch"
+
+    with LocalEngine(2) as engine, Store(killed) as store:
+        Campaign(kill_problem(0.0), KILL_CONFIG, store).run(engine, resume=True)
+    reference = tmp_path / "reference.sqlite"
+    with LocalEngine(2) as engine, Store(reference) as store:
+        Campaign(kill_problem(0.0), KILL_CONFIG, store).run(engine)
+
+    resumed, expected = snapshot(killed), snapshot(reference)
+    assert len(resumed[0]) == KILL_CONFIG.budget
+    assert resumed == expected
+    assert expected[1], "the campaign must have found counterexamples to compare traces"

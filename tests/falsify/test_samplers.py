@@ -1,0 +1,138 @@
+"""The sampler interface and registry: every entry builds, proposes in bounds, is seeded, and the
+active ones learn from what they observe."""
+
+import math
+
+import numpy as np
+import pytest
+from cegis.runtime.falsify.encoding import CubeEncoding
+from cegis.runtime.falsify.samplers import SAMPLERS, Sampler, make_sampler, register_sampler
+from cegis.runtime.falsify.search import PerSpecSearch
+from cegis.runtime.scenario import Normal, Options, Param, ParamSpace, Range
+
+from cegis.diagnostics import CegisError
+
+SPACE = ParamSpace(
+    (
+        Param("d0", Range(-0.4, 0.4), "m"),
+        Param("v0", Range(15 / 3.6, 25 / 3.6), "km/h", 1 / 3.6),
+        Param("hue", Normal(0.5, 0.1, 0.2, 0.9)),
+        Param("car", Options(("sedan", "truck", "van"))),
+    )
+)
+
+
+def objective(a):
+    target = {"sedan": 0.3, "truck": 0.0, "van": -0.3}[a["car"]]
+    return abs(a["d0"] - target) + abs(a["hue"] - 0.6) - 0.05
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLERS))
+def test_every_registered_sampler_builds_and_proposes_valid_assignments(name):
+    sampler = make_sampler(name, SPACE, seed=3)
+    assert isinstance(sampler, Sampler)
+    for _ in range(4):
+        batch = sampler.propose(6)
+        assert len(batch) == 6
+        for a in batch:
+            assert SPACE.complete(a) == a  # every value lies in its parameter's support
+        sampler.observe(batch, [objective(a) for a in batch])
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLERS))
+def test_same_seed_same_proposals_and_other_seed_others(name):
+    def run(seed):
+        sampler = make_sampler(name, SPACE, seed=seed)
+        out = []
+        for _ in range(3):
+            batch = sampler.propose(5)
+            sampler.observe(batch, [objective(a) for a in batch])
+            out += batch
+        return out
+
+    assert run(11) == run(11)
+    assert run(11) != run(12)
+
+
+@pytest.mark.parametrize("name", ["cross-entropy", "annealing", "bayesian"])
+def test_active_samplers_minimise_better_than_random(name):
+    def best(sampler_name, seed):
+        sampler = make_sampler(sampler_name, SPACE, seed=seed)
+        values = []
+        for _ in range(8):
+            batch = sampler.propose(5)
+            rho = [objective(a) for a in batch]
+            sampler.observe(batch, rho)
+            values += rho
+        return min(values)
+
+    seeds = range(4)
+    ours = np.median([best(name, s) for s in seeds])
+    baseline = np.median([best("random", s) for s in seeds])
+    assert ours < baseline
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLERS))
+def test_failed_samples_nan_or_infinite_robustness_are_survived(name):
+    sampler = make_sampler(name, SPACE, seed=0)
+    for values in ([math.nan] * 4, [math.inf, -math.inf, math.nan, 1.0], [0.5, 0.2, math.nan, 3]):
+        batch = sampler.propose(4)
+        sampler.observe(batch, values)
+    assert len(sampler.propose(3)) == 3
+
+
+def test_bayesian_explores_categorical_options_and_finds_the_best():
+    sampler = make_sampler("bayesian", SPACE, seed=5)
+    seen = []
+    for _ in range(8):
+        batch = sampler.propose(4)
+        sampler.observe(batch, [objective(a) for a in batch])
+        seen += batch
+    assert {a["car"] for a in seen} == {"sedan", "truck", "van"}
+    assert min(objective(a) for a in seen) < 0
+
+
+def test_unknown_sampler_is_a_user_error_listing_the_choices():
+    with pytest.raises(CegisError, match="unknown sampler 'bo'.*bayesian"):
+        make_sampler("bo", SPACE)
+
+
+def test_a_user_sampler_registers_without_touching_the_campaign():
+    class Corner(Sampler):
+        def _propose_points(self, n):
+            return np.zeros((n, self.encoding_.dim))
+
+    register_sampler("corner", Corner)
+    try:
+        search = PerSpecSearch("corner", SPACE, ["a"], seed=0)
+        batch = search.propose(2)
+        assert batch[0]["d0"] == -0.4 and batch[0]["car"] == "sedan"
+    finally:
+        del SAMPLERS["corner"]
+    with pytest.raises(TypeError):
+        register_sampler("bad", object)
+
+
+def test_per_spec_search_takes_turns_and_feeds_each_sampler_its_spec():
+    search = PerSpecSearch("annealing", SPACE, ["s1", "s2"], seed=0)
+    assert len(search.samplers) == 2
+    for _ in range(4):
+        batch = search.propose(3)
+        search.observe(batch, [{"s1": 1.0, "s2": -1.0} for _ in batch])
+    first, second = search.samplers
+    assert first.current_value_ == 1.0 and second.current_value_ == -1.0
+    assert len(PerSpecSearch("halton", SPACE, ["s1", "s2"], seed=0).samplers) == 1
+
+
+def test_encoding_round_trips_and_follows_the_declared_distribution():
+    enc = CubeEncoding(SPACE)
+    a = {"d0": 0.1, "v0": 20 / 3.6, "hue": 0.55, "car": "van"}
+    back = enc.decode(enc.encode(a))
+    assert back["car"] == "van"
+    for k in ("d0", "v0", "hue"):
+        assert back[k] == pytest.approx(a[k])
+    symmetric = CubeEncoding(ParamSpace((Param("h", Normal(1.0, 0.5, 0.0, 2.0)),)))
+    assert symmetric.decode([0.5])["h"] == pytest.approx(1.0)  # the median of a symmetric normal
+    draws = [symmetric.decode([u])["h"] for u in np.random.default_rng(0).random(4000)]
+    assert np.mean(np.abs(np.array(draws) - 1.0) < 0.5) == pytest.approx(0.68 / 0.954, abs=0.03)
+    assert enc.features(np.array([[0.5, 0.5, 0.5, 0.9]])).tolist() == [[0.5, 0.5, 0.5, 0, 0, 1]]
