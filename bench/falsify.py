@@ -10,8 +10,8 @@ missing is left out with a note.
     python bench/falsify.py                      # everything (about 20 minutes on 2 cores)
     python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
 
-Closed-loop problems (lane, braking) use the scenarios at a low camera resolution and need
-cegis.lang.load and the simulator; pass them with --problems lane,braking.
+Closed-loop problems (lane, braking) run the scenarios at a 64x48 camera, with fewer seeds and
+a smaller budget (an episode costs about a second): pass them with --problems lane,braking.
 """
 
 from __future__ import annotations
@@ -41,6 +41,13 @@ PEERS = {
     "staliro": ["UniformRandom", "DualAnnealing"],
 }
 DEFAULT_PROBLEMS = "CC1,CC2,CC3,CC4,CC5,branin,hartmann6"
+# Closed loops at a 64x48 camera: the scenario's controller with these parameters (SI). Lane
+# keeping with p1 = -2, p2 = -1 fails on about an eighth of the space; the braking scenario's
+# initial controller fails almost everywhere (the paper's first iteration).
+CLOSED_LOOPS = {"lane": {"p1": -2.0, "p2": -1.0}, "braking": {}}
+# An episode costs about a second: the closed loops run fewer seeds and leave out VerifAI's bo
+# (seconds per proposal on top).
+LOOP_LEFT_OUT = {("verifai", "bo"), ("cegis", "sobol")}
 
 
 class InlineEngine(Engine):
@@ -59,11 +66,12 @@ def make_problem(name: str):
         return ChasingCarsProblem(name)
     if name in ("branin", "hartmann6"):
         return SyntheticProblem(name)
-    if name in ("lane", "braking"):
+    if name in CLOSED_LOOPS:
         from cegis.lang import load
 
         scenario = load(HERE.parent / "scenarios" / f"{name}.scn")
-        return ScenarioProblem(scenario, scenario.controller.initial(), (64, 48))
+        controller = {**scenario.controller.initial(), **CLOSED_LOOPS[name]}
+        return ScenarioProblem(scenario, controller, (64, 48))
     raise SystemExit(f"unknown problem {name!r}")
 
 
@@ -147,6 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--bo-seeds", type=int, default=3, help="seeds for VerifAI bo")
     parser.add_argument("--batch", type=int, default=4, help="our campaigns' batch size")
+    parser.add_argument("--loop-seeds", type=int, default=5, help="seeds for lane and braking")
+    parser.add_argument("--loop-budget", type=int, default=40, help="budget for lane, braking")
     parser.add_argument("--json", type=Path, help="also write the raw results here")
     args = parser.parse_args(argv)
 
@@ -165,10 +175,13 @@ def main(argv: list[str] | None = None) -> int:
             objective = objective_of(problem)
             entries = [("cegis", s) for s in OURS]
             entries += [(peer, s) for peer in peers for s in PEERS[peer]]
+            loop = problem_name in CLOSED_LOOPS
+            if loop:
+                entries = [e for e in entries if e not in LOOP_LEFT_OUT]
             for tool, sampler in entries:
                 slow = (tool, sampler) == ("verifai", "bo")
-                budget = args.bo_budget if slow else args.budget
-                seeds = args.bo_seeds if slow else args.seeds
+                budget = args.loop_budget if loop else args.bo_budget if slow else args.budget
+                seeds = args.loop_seeds if loop else args.bo_seeds if slow else args.seeds
                 t0 = time.perf_counter()
                 firsts = []
                 for seed in range(seeds):

@@ -1,9 +1,11 @@
 """Benchmark of the MTL monitors: exact numpy vs RTAMT 0.4.10, and the torch batch monitor.
 
     python bench/mtl.py [--sizes 1000 100000 1000000] [--timeout 60] [--seed 0]
+                        [--no-torch | --torch-only]
 
-Prints one row per formula and trace length: our time, RTAMT's time (offline discrete time,
-`evaluate` only; run in a child process and stopped after --timeout seconds) and the ratio.
+Prints one row per formula and trace length: our CPU time, RTAMT's CPU time (offline discrete
+time, `evaluate` only; in a child process stopped after --timeout seconds) and the ratio. CPU
+time (not wall time) so that a loaded machine does not distort the ratio.
 Then the torch monitor on a batch of 256 traces x 100 samples of the lane-keeping specs of
 specs/lane.mtl, forward and backward, on one thread, exact and smooth.
 """
@@ -12,7 +14,10 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import multiprocessing as mp
+import queue as queue_module
+import resource
 import statistics
 import time
 import warnings
@@ -38,20 +43,20 @@ def signals(n: int, seed: int) -> dict[str, np.ndarray]:
 
 
 def ours(text: str, n: int, seed: int, repeats: int = 5) -> tuple[float, np.ndarray]:
-    """Median wall time of cegis' numpy monitor (parsing excluded) and its result."""
+    """Median CPU time of cegis' numpy monitor (parsing excluded) and its result."""
     from cegis.runtime.mtl.monitor import as_formula, robustness
 
     formula = as_formula(text)
     data = signals(n, seed)
     times, rho = [], None
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         rho = robustness(formula, data, 1.0)
-        times.append(time.perf_counter() - start)
+        times.append(time.process_time() - start)
     return statistics.median(times), rho
 
 
-def _rtamt_child(text: str, n: int, seed: int, out: mp.Queue) -> None:
+def _rtamt_child(text: str, n: int, seed: int, timeout: float, out: mp.Queue) -> None:
     warnings.simplefilter("ignore")
     logging.disable(logging.WARNING)
     import rtamt
@@ -63,33 +68,36 @@ def _rtamt_child(text: str, n: int, seed: int, out: mp.Queue) -> None:
     spec.parse()
     data = {k: v.tolist() for k, v in signals(n, seed).items()}
     data["time"] = list(range(n))
-    start = time.perf_counter()
+    # The kernel stops this process (SIGXCPU) once `evaluate` has used `timeout` CPU seconds.
+    used = time.process_time()
+    resource.setrlimit(resource.RLIMIT_CPU, (math.ceil(used + timeout), resource.RLIM_INFINITY))
+    start = time.process_time()
     result = spec.evaluate(data)
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     out.put((elapsed, np.array([r for _, r in result])))
 
 
 def rtamt_time(text: str, n: int, seed: int, timeout: float) -> tuple[float | None, np.ndarray]:
-    """RTAMT's wall time for `evaluate` in a child process; None if it exceeded `timeout`."""
+    """RTAMT's CPU time for `evaluate` in a child process; None if it exceeded `timeout`."""
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
-    child = ctx.Process(target=_rtamt_child, args=(text, n, seed, queue))
+    child = ctx.Process(target=_rtamt_child, args=(text, n, seed, timeout, queue))
     child.start()
-    try:
-        elapsed, rho = queue.get(timeout=timeout + 30)  # + start-up and parse
-    except Exception:
-        elapsed, rho = None, None
-    child.join(1)
-    if child.is_alive():
-        child.terminate()
-        child.join()
-    if elapsed is not None and elapsed > timeout:
-        return None, rho
-    return elapsed, rho
+    result = None
+    while result is None and (child.is_alive() or not queue.empty()):
+        try:
+            result = queue.get(timeout=1.0)
+        except queue_module.Empty:
+            continue
+    child.join()
+    if result is None or result[0] > timeout:
+        return None, None
+    return result
 
 
 def exact_bench(sizes: list[int], timeout: float, seed: int) -> None:
     print(f"{'formula':<52} {'samples':>9} {'ours s':>10} {'rtamt s':>12} {'ratio':>10}")
+    print("(CPU seconds; rtamt = RTAMT 0.4.10 StlDiscreteTimeSpecification.evaluate)")
     for text in FORMULAS:
         slow = False
         for n in sizes:
@@ -127,16 +135,16 @@ def torch_bench(batch: int, samples: int, seed: int, repeats: int = 20) -> None:
         f"\ntorch monitor: {batch} traces x {samples} samples, specs/lane.mtl "
         f"({', '.join(s.name for s in specs)}), dt {dt} s, 1 thread"
     )
-    print(f"{'mode':<22} {'forward ms':>11} {'fwd+bwd ms':>11}")
+    print(f"{'mode':<22} {'forward ms':>11} {'fwd+bwd ms':>11}   (CPU, median of {repeats})")
     for label, temperature in (("exact", None), ("smooth (T = 0.05)", 0.05)):
         forward, both = [], []
         for _ in range(repeats):
             inputs = {k: v.clone().requires_grad_(True) for k, v in base.items()}
-            start = time.perf_counter()
+            start = time.process_time()
             total = sum(robustness(s.formula, inputs, dt, temperature)[:, 0].sum() for s in specs)
-            middle = time.perf_counter()
+            middle = time.process_time()
             total.backward()
-            end = time.perf_counter()
+            end = time.process_time()
             forward.append(middle - start)
             both.append(end - start)
         print(
@@ -151,8 +159,10 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=60.0, help="cap on one RTAMT run (s)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-torch", action="store_true", help="skip the torch batch bench")
+    parser.add_argument("--torch-only", action="store_true", help="only the torch batch bench")
     args = parser.parse_args()
-    exact_bench(args.sizes, args.timeout, args.seed)
+    if not args.torch_only:
+        exact_bench(args.sizes, args.timeout, args.seed)
     if not args.no_torch:
         torch_bench(256, 100, args.seed)
 

@@ -18,11 +18,23 @@ def build(tree: Tree, text: str, file: str, language: str) -> Any:
     return _Builder(text, file, language).transform(tree)
 
 
+def _code(line: str) -> str:
+    """A line without its comment and trailing blanks."""
+    quoted = False
+    for i, char in enumerate(line):
+        if char == '"':
+            quoted = not quoted
+        elif char == "#" and not quoted:
+            return line[:i].rstrip()
+    return line.rstrip()
+
+
 @v_args(meta=True)
 class _Builder(Transformer):
     def __init__(self, text: str, file: str, language: str) -> None:
         super().__init__()
         self.text = text
+        self.lines = text.split("\n")
         self.file = file
         self.language = language
 
@@ -35,21 +47,21 @@ class _Builder(Transformer):
         return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
 
     def stmt(self, meta: Any, children: list[Any]) -> Span:
-        """A statement's span: from its first token to the end of its last part (not the
-        newline and indentation after it)."""
-        end: Span | None = None
-        for child in reversed(children):
+        """A statement's span: from its first token to the end of the code on the line of its
+        last part (not the comment, newline and indentation after it)."""
+        last = meta.line
+        for child in children:
             if isinstance(child, Token) and child.type not in ("_NL", "_INDENT", "_DEDENT"):
-                end = self.tok(child)
-            elif isinstance(child, tuple) and child and hasattr(child[-1], "span"):
-                end = child[-1].span
+                last = max(last, child.end_line)
+            elif isinstance(child, tuple):
+                last = max([last, *(c.span.end_line for c in child if hasattr(c, "span"))])
             elif hasattr(child, "span"):
-                end = child.span
-            if end is not None:
-                break
-        if end is None:
-            return Span(self.file, meta.line, meta.column, meta.line, meta.column + 1)
-        return Span(self.file, meta.line, meta.column, end.end_line, end.end_column)
+                last = max(last, child.span.end_line)
+        line = self.lines[last - 1] if last - 1 < len(self.lines) else ""
+        end = len(_code(line)) + 1
+        if last == meta.line:
+            end = max(end, meta.column + 1)
+        return Span(self.file, meta.line, meta.column, last, end)
 
     def ident(self, token: Token) -> ast.Ident:
         return ast.Ident(self.tok(token), str(token))

@@ -10,6 +10,7 @@ CODES: dict[str, str] = {
     "E103": "syntax error: a bracket that is never closed",
     "E104": "syntax error: indentation that matches no enclosing block",
     "E105": "the file is not UTF-8 text",
+    "E106": "expressions nested too deeply to check",
     "E201": "unknown name (signal, parameter, state, perception output, agent, ...)",
     "E202": "a name or setting declared twice",
     "E203": "a signal or expression used where a formula is needed",
@@ -51,6 +52,8 @@ CODES: dict[str, str] = {
     "I603": "a perception output the controller never reads (a note)",
     "W604": "a spec whose time bounds reach past the horizon",
     "W605": "an imported spec that is never required",
+    "W606": "an observed signal no required spec reads",
     "W607": "a horizon that is not a whole number of steps",
+    "W608": "a plain number compared with a signal declared in a non-SI unit (it is read in SI)",
     "E999": "internal error",
 }

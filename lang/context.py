@@ -52,8 +52,8 @@ class Context:
         if len(rows) == 1:
             text = rows[0][span.column - 1 : span.end_column - 1]
         else:
-            text = rows[0][span.column - 1 :] + " ".join(r.strip() for r in rows[1:-1])
-            text += " " + rows[-1][: span.end_column - 1].strip()
+            parts = [rows[0][span.column - 1 :], *rows[1:-1], rows[-1][: span.end_column - 1]]
+            text = " ".join(p.strip() for p in parts)
         text = " ".join(text.split())
         return text if len(text) <= limit else text[: limit - 3] + "..."
 

@@ -85,10 +85,9 @@ class Scope:
 class ExprCompiler:
     """Compiles ast expressions in one scope, reporting into a Context."""
 
-    def __init__(self, ctx: Context, scope: Scope, allow_bool: bool = True) -> None:
+    def __init__(self, ctx: Context, scope: Scope) -> None:
         self.ctx = ctx
         self.scope = scope
-        self.allow_bool = allow_bool
         self.used: set[str] = set()
 
     def number(self, node: ast.Expr) -> tuple[rx.Expr, Type]:
@@ -121,8 +120,9 @@ class ExprCompiler:
                     self.ctx.error(unit.span, "E301", str(error), _UNITS_HINT)
                     return rx.Num(value), ANY
                 return rx.Num(value * u.scale), of_dim(u.dim, unit.text)
-            case ast.NameRef(span, name):
-                return self._name(span, name)
+            case ast.NameRef(span, name, parts):
+                # `ego.speed` refers to the agent ego: the reference spans its first part.
+                return self._name(span, name, parts[0].span if len(parts) > 1 else span)
             case ast.UnaryOp(_, "+", arg):
                 return self.number(arg)
             case ast.UnaryOp(_, "-", arg):
@@ -158,7 +158,7 @@ class ExprCompiler:
                 return rx.Num(math.nan), ANY
         raise TypeError(f"not an expression: {node!r}")
 
-    def _name(self, span: Span, name: str) -> tuple[rx.Expr, Type]:
+    def _name(self, span: Span, name: str, refer_at: Span) -> tuple[rx.Expr, Type]:
         binding = self.scope.bindings.get(name)
         if binding is None and name in rx.CONSTANTS:
             return rx.Name(name), BARE
@@ -169,7 +169,7 @@ class ExprCompiler:
             self.ctx.error(span, "E201", f"unknown name {name!r}", hint)
             return rx.Name(name), ANY
         if binding.symbol is not None:
-            self.ctx.refer(span, binding.symbol)
+            self.ctx.refer(refer_at, binding.symbol)
         self.used.add(name)
         return rx.Name(binding.name), binding.type
 
@@ -280,8 +280,9 @@ class ExprCompiler:
         self, a: Type, b: Type, span: Span, verb: str, left: ast.Expr, right: ast.Expr
     ) -> Type:
         """The common type of two operands that must agree (sum, comparison, branches)."""
-        if a.kind == "any" or b.kind == "any":
-            return b if a.kind == "any" and b.kind == "dim" else a if a.kind == "dim" else ANY
+        if a.kind == "any" or b.kind == "any":  # unchecked: keep whichever side is known
+            known = [t for t in (a, b) if t.kind == "dim"]
+            return known[0] if known else ANY
         if a.kind == "bare":
             return b
         if b.kind == "bare" or a.dim == b.dim:

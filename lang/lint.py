@@ -28,7 +28,7 @@ def lint_paths(paths: Iterable[str | os.PathLike[str]]) -> list[Diagnostic]:
                 f"cegis lint: cannot read {file}: {error.strerror or error}"
             ) from error
         try:
-            text = data.decode("utf-8")
+            text = data.decode("utf-8-sig")  # a byte-order mark is not text
         except UnicodeDecodeError:
             findings.append(not_utf8(file))
             continue

@@ -23,7 +23,7 @@ from cegis.lang.syntax import parse
 from cegis.runtime.mtl.formula import Formula, SpecFile
 from cegis.runtime.scenario import Scenario
 
-from cegis.diagnostics import CegisError, Diagnostic, Span
+from cegis.diagnostics import CegisError, Diagnostic, Severity, Span
 
 Reader = Callable[[str], str | None]
 
@@ -45,7 +45,7 @@ def language_of(file: str) -> str:
 def read_disk(path: str) -> str | None:
     """A file's text, or None when it cannot be read as UTF-8."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError):
         return None
 
@@ -55,6 +55,23 @@ def check_text(
 ) -> Checked:
     """Parse, check and compile the text of a .mtl or .scn document."""
     language = language or language_of(file)
+    try:
+        return _check_text(text, file, read, language)
+    except RecursionError:
+        ctx = Context(file, text)
+        ctx.diagnostics.append(too_deep(file))
+        return Checked(ctx)
+
+
+def too_deep(file: str) -> Diagnostic:
+    return Diagnostic(
+        file, 1, 1, 1, 2, Severity.ERROR, "E106",
+        "expressions are nested too deeply (several hundred levels)",
+        "split the expression, e.g. into named specs",
+    )  # fmt: skip
+
+
+def _check_text(text: str, file: str, read: Reader, language: str) -> Checked:
     ctx = Context(file, text)
     parsed = parse(text, language, file)
     result = Checked(ctx)
@@ -107,11 +124,13 @@ class _Imports:
                 f"{first.line}:{first.column}: {first.message}",
             )
         self.symbols += checked.ctx.symbols
-        return checked.module
+        return None if errors else checked.module  # None: its specs are not reported unknown
 
 
 def _errors(checked: Checked, what: str) -> CegisError:
-    errors = [d for d in checked.ctx.diagnostics if d.is_error]
+    errors = sorted(
+        (d for d in checked.ctx.diagnostics if d.is_error), key=lambda d: (d.line, d.column)
+    )
     return CegisError(f"{checked.ctx.file}: {len(errors)} error(s) in {what}", errors)
 
 
@@ -121,15 +140,13 @@ def _read_file(path: str | os.PathLike[str]) -> str:
     except OSError as error:
         raise CegisError(f"cannot read {path}: {error.strerror or error}") from error
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # a byte-order mark is not text
     except UnicodeDecodeError as error:
         diagnostic = not_utf8(str(path))
         raise CegisError(diagnostic.format(), [diagnostic]) from error
 
 
 def not_utf8(file: str) -> Diagnostic:
-    from cegis.diagnostics import Severity
-
     return Diagnostic(file, 1, 1, 1, 2, Severity.ERROR, "E105", "the file is not UTF-8 text")
 
 
@@ -163,6 +180,14 @@ def parse_formula(
     of them and units are checked; without it any name is a signal of unchecked unit.
     Raises CegisError with positioned diagnostics.
     """
+    try:
+        return _parse_formula(text, signals, file)
+    except RecursionError:
+        diagnostic = too_deep(file)
+        raise CegisError(diagnostic.format(), [diagnostic]) from None
+
+
+def _parse_formula(text: str, signals: Mapping[str, str] | None, file: str) -> Formula:
     ctx = Context(file, text)
     parsed = parse(text, "mtl", file, start="formula_only")
     if parsed.tree is None or parsed.diagnostics:

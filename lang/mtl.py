@@ -14,7 +14,7 @@ from cegis.lang import ast
 from cegis.lang.analysis import Symbol
 from cegis.lang.context import Context, suggest
 from cegis.lang.exprs import ANY, Binding, ExprCompiler, Scope, Type, constant, of_dim
-from cegis.lang.units import TIME, UnitError, parse_unit
+from cegis.lang.units import TIME, UnitError, dim_text, parse_unit
 from cegis.runtime.mtl import formula as f
 
 
@@ -45,6 +45,7 @@ def check_mtl(tree: ast.MtlFile, ctx: Context) -> MtlModule:
         {n: Binding(t, n, s) for n, (_, t, s) in module.signals.items()},
         "declared signals",
     )
+    earlier: dict[str, tuple[f.Formula, Symbol]] = {}  # the specs a later spec may name
     for statement in tree.statements:
         if isinstance(statement, ast.SpecDecl):
             name = statement.name.name
@@ -59,14 +60,13 @@ def check_mtl(tree: ast.MtlFile, ctx: Context) -> MtlModule:
                     f"first declared at line {first.line}",
                 )
                 continue
-            compiler = FormulaCompiler(
-                ctx, scope, {n: (s.formula, sym) for n, (s, sym) in module.specs.items()}
-            )
+            compiler = FormulaCompiler(ctx, scope, earlier)
             formula = compiler.compile(statement.formula)
             used |= compiler.used
             detail = f"spec {name} = {ctx.source(statement.formula.span)}"
             symbol = ctx.declare(name, "spec", statement.name.span, detail)
             module.specs[name] = (f.Spec(name, formula), symbol)
+            earlier[name] = (formula, symbol)
     for name, (_, _, symbol) in module.signals.items():
         if name not in used:
             ctx.warning(symbol.span, "W601", f"signal {name!r} is declared but no spec uses it")
@@ -106,7 +106,7 @@ class FormulaCompiler:
         specs: dict[str, tuple[f.Formula, Symbol]] | None = None,
     ) -> None:
         self.ctx = ctx
-        self.exprs = ExprCompiler(ctx, scope, allow_bool=False)
+        self.exprs = ExprCompiler(ctx, scope)
         self.specs = specs or {}
 
     @property
@@ -121,6 +121,8 @@ class FormulaCompiler:
                 lo, lt = self.exprs.number(left)
                 ro, rt = self.exprs.number(right)
                 self.exprs.unify(lt, rt, span, "compare", left, right)
+                self._plain_vs_unit(left, lt, right, rt)
+                self._plain_vs_unit(right, rt, left, lt)
                 return f.Predicate(lo, op, ro)
             case ast.FName(span, expr):
                 return self._name(span, expr)
@@ -146,6 +148,24 @@ class FormulaCompiler:
                 kind = f.Until if op == "until" else f.Since
                 return kind(self.compile(left), self.compile(right), self.interval(bounds))
         raise TypeError(f"not a formula: {node!r}")
+
+    def _plain_vs_unit(self, plain: ast.Expr, pt: Type, other: ast.Expr, ot: Type) -> None:
+        """Warn when `v <= 50` compares a signal declared in km/h with a plain number: the
+        number is read in SI (m/s), which is rarely what was meant."""
+        if pt.kind != "bare" or ot.kind != "dim" or not isinstance(other, ast.NameRef):
+            return
+        try:
+            scale = parse_unit(ot.label).scale
+        except UnitError:
+            return
+        if not math.isclose(scale, 1.0):
+            si = dim_text(ot.dim)
+            self.ctx.warning(
+                plain.span,
+                "W608",
+                f"{other.name} is declared in {ot.label}, but this plain number is read in {si}",
+                f"write the unit: {self.ctx.source(plain.span)} {ot.label}",
+            )
 
     def _name(self, span, expr: ast.Expr) -> f.Formula:
         if isinstance(expr, ast.NameRef) and expr.name in self.specs:

@@ -1,6 +1,6 @@
 """Text -> lark parse tree, with layout, readable syntax errors and per-statement recovery.
 
-The grammars live in lang/grammars/ (common.lark is read together with mtl.lark or scn.lark).
+The grammars are lang/*.lark (common.lark is read together with mtl.lark or scn.lark).
 Layout: a newline ends a statement unless it is inside brackets or the next line starts with a
 word or operator that cannot start a statement (`then`, `else`, `and`, `+`, ...); deeper
 indentation opens a block. A syntax error is reported in words, the statement it lies in is
@@ -24,7 +24,7 @@ from lark.lexer import TerminalDef
 
 from cegis.diagnostics import Diagnostic, Severity, Span
 
-GRAMMARS = Path(__file__).parent / "grammars"
+GRAMMARS = Path(__file__).parent
 MAX_ERRORS = 25
 _LOCK = threading.Lock()  # the postlexer keeps per-parse state
 
@@ -50,7 +50,7 @@ CONTINUATION = {
     "==",
     "!=",
 }
-_OPEN, _CLOSE = "([", ")]"
+_OPEN, _CLOSE = ("(", "["), (")", "]")
 
 # How terminals read in a message.
 _WORDS = {
@@ -157,7 +157,8 @@ class Layout:
 
     def _indentation(self, newline: Token, nxt: Token, indents: list[int]) -> Iterator[Token]:
         text = str(newline.value)
-        width = len(text) - text.rfind("\n") - 1 if "\n" in text else indents[-1]
+        # A tab advances to the next multiple of 8 columns, as in Python.
+        width = len(text[text.rfind("\n") + 1 :].expandtabs(8)) if "\n" in text else indents[-1]
         if width > indents[-1]:
             indents.append(width)
             yield self._keep(Token.new_borrow_pos("_INDENT", "", nxt))
@@ -266,18 +267,55 @@ def _explain(
         message = (
             f"unexpected {_found(token)} after a number: expected {_expected(error, terminals)}"
         )
-        hint = f"if {token.value!r} is meant as a unit, it is unknown; units are " + ", ".join(
-            UNITS
+        units = ", ".join(UNITS)
+        hint = _FOREIGN.get(str(token)) or (
+            f"if {token.value!r} is meant as a unit, it is unknown; units are {units}; "
+            "to multiply, write *"
         )
-        diagnostic = Diagnostic.at(
-            span, Severity.ERROR, "E101", message, hint + "; to multiply, write *"
-        )
+        diagnostic = Diagnostic.at(span, Severity.ERROR, "E101", message, hint)
         return diagnostic, *_statement(lines, line, line)
     width = max(1, len(str(token.value))) if token.type not in ("_NL", "$END") else 1
     span = Span(file, line, column, line, column + width)
     message = f"unexpected {_found(token)}: expected {_expected(error, terminals)}"
-    diagnostic = Diagnostic.at(span, Severity.ERROR, "E101", message)
-    return diagnostic, *_statement(lines, line, line)
+    first, last = _statement(lines, line, line)
+    hint = _hint(token, lines[first - 1])
+    diagnostic = Diagnostic.at(span, Severity.ERROR, "E101", message, hint)
+    return diagnostic, first, last
+
+
+# Operators of other tools (RTAMT, Scenic) that users try, and the statement forms.
+_FOREIGN = {
+    "iff": "there is no iff: write (a implies b) and (b implies a)",
+    "xor": "there is no xor: write (a or b) and not (a and b)",
+    "rise": "rise/fall are not supported",
+    "fall": "rise/fall are not supported",
+    "G": "write always",
+    "F": "write eventually",
+    "H": "write historically",
+    "O": "write once",
+    "U": "write until",
+}
+_FORMS = {
+    "signal": "signal NAME : UNIT",
+    "spec": "spec NAME = FORMULA",
+    "param": "param NAME = Range(low, high) UNIT (or Options([...]), Normal(mean, std, low, high))",
+    "controller": "controller NAME(p in [low, high] UNIT = initial, ...), the law indented below",
+    "require": "require SPEC, ...: names of specs from an imported .mtl file",
+    "falsify": "falsify KEY VALUE, KEY VALUE, ...",
+    "synthesize": "synthesize KEY VALUE, KEY VALUE, ...",
+    "world": "world NAME with PROPERTY VALUE, with ...",
+    "perception": "perception MODULE -> OUTPUT",
+    "terminate": "terminate after TIME",
+    "import": 'import "FILE.mtl"',
+}
+
+
+def _hint(token: Token, statement: str) -> str | None:
+    """A hint for a syntax error: an operator of another tool, or the statement's form."""
+    if token.type == "NAME" and str(token) in _FOREIGN:
+        return _FOREIGN[str(token)]
+    words = statement.split()
+    return _FORMS.get(words[0]) if words else None
 
 
 def _position(token: Token, lines: list[str]) -> tuple[int, int]:
@@ -373,7 +411,8 @@ def _code(line: str) -> bool:
 
 
 def _indent(line: str) -> int:
-    return len(line) - len(line.lstrip())
+    expanded = line.expandtabs(8)
+    return len(expanded) - len(expanded.lstrip())
 
 
 def _bracket_depths(lines: list[str]) -> list[int]:

@@ -3,9 +3,18 @@
 from cegis.runtime.registry import AgentKindInfo, PerceptionInfo, Plugin, Quantity, WorldInfo
 
 _POSE = (
-    Quantity("lane_offset", "m", "signed distance of the car's center from its lane's center"),
-    Quantity("heading", "rad", "yaw relative to the road direction (positive to the left)"),
+    Quantity(
+        "lane_offset",
+        "m",
+        "signed distance (positive to the left) of the rear axle's centre from its lane's centre",
+    ),
+    Quantity("heading", "rad", "yaw in the road's frame (the road runs along +x; left positive)"),
     Quantity("speed", "m/s", "forward speed"),
+)
+
+_CAMERA_OPTIONS = (
+    Quantity("width", "", "camera image width in pixels (default 128)"),
+    Quantity("height", "", "camera image height in pixels (default 96)"),
 )
 
 CAR = AgentKindInfo(
@@ -22,7 +31,8 @@ CAR = AgentKindInfo(
 
 BLOCKADE = AgentKindInfo(
     name="Blockade",
-    doc="Construction cones across two lanes with a broken-down car behind them.",
+    doc="Construction cones across lanes 0 and 1 (placed `ahead of ego by D`: D from the ego's "
+    "front bumper to the cone line) with a broken-down car 7 m behind them.",
     properties=(
         Quantity("car_hue", "", "hue of the broken car in [0, 1] (cones are orange, about 0.07)"),
         Quantity("car_yaw", "rad", "yaw of the broken car"),
@@ -33,8 +43,9 @@ BLOCKADE = AgentKindInfo(
 
 FOLLOWER = AgentKindInfo(
     name="Follower",
-    doc="A car behind the ego at the same speed that knows where the cones are and brakes "
-    "optimally for them (it does not react to the ego).",
+    doc="A car behind the ego that knows where the cones are and brakes for them, not for the "
+    "ego: it holds its speed until stopping 8.4 m before the cones needs 4 m/s^2, then brakes "
+    "with exactly the deceleration needed.",
     properties=(Quantity("speed", "m/s", "initial speed"),),
     observables=(
         Quantity("gap", "m", "from the follower's front bumper to the ego's rear bumper"),
@@ -52,7 +63,8 @@ BUILTINS = Plugin(
             properties=(
                 Quantity("lanes", "", "number of lanes"),
                 Quantity("lane_width", "m"),
-                Quantity("light", "", "light intensity factor"),
+                Quantity("light", "", "scales the road's colours (default 1)"),
+                Quantity("asphalt", "", "gray level of the asphalt in [0, 1] (default 0.28)"),
             ),
             agent_kinds=("Car",),
             observables=(Quantity("road.heading", "rad", "direction of the road"),),
@@ -67,6 +79,7 @@ BUILTINS = Plugin(
                 Quantity("lanes", "", "number of lanes"),
             ),
             agent_kinds=("Car", "Blockade", "Follower"),
+            observables=(Quantity("road.heading", "rad", "direction of the road"),),
         ),
     ),
     agent_kinds=(CAR, BLOCKADE, FOLLOWER),
@@ -77,6 +90,7 @@ BUILTINS = Plugin(
             factory="cegis.runtime.sim.perception.lane_camera:LaneCamera",
             unit="m",
             estimates="lane_offset",
+            options=_CAMERA_OPTIONS,
         ),
         PerceptionInfo(
             name="compass",
@@ -99,6 +113,8 @@ BUILTINS = Plugin(
             factory="cegis.runtime.sim.perception.cone_detector:ConeDetector",
             unit="m",
             estimates="blockade.distance",
+            worlds=("pybullet.cone_blockade",),
+            options=_CAMERA_OPTIONS,
         ),
     ),
 )

@@ -7,7 +7,6 @@ table) and DIR/falsification.json (the summary). Exit 0: no counterexample, 1: s
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -15,8 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-
-_UNITS_NOTE = "parameter and controller values are in the units declared in the scenario"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,7 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", metavar="DIR", help="run folder (default: runs/<scenario>-falsify-<time>)"
     )
     parser.add_argument("--workers", type=int, help="parallel episodes (default: one per core)")
-    parser.add_argument("--executor", choices=("local", "dask"), default="local")
+    parser.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="local process pool (default) or a Dask cluster",
+    )
     parser.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -55,11 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
-    from cegis.runtime.falsify.executors import open_engine
-    from cegis.runtime.falsify.problems import ScenarioProblem
-    from cegis.runtime.falsify.progress import progress_for
-    from cegis.runtime.falsify.store import Store
+    from cegis.runtime.falsify.campaign import CampaignConfig
+    from cegis.runtime.falsify.run import Execution, falsify
 
     scenario = _load(args.scenario)
     controller = parse_controller(scenario, args.controller)
@@ -77,25 +76,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out or f"runs/{scenario.name}-falsify-{stamp}")
     if args.resume and not (out / "store.sqlite").exists():
         raise CegisError(f"{out}: no campaign to resume (no store.sqlite)")
-    problem = ScenarioProblem(scenario, controller, _camera(args.camera))
-    store = Store(out / "store.sqlite")
-    try:
-        campaign = Campaign(problem, config, store)
-        campaign.prepare(args.resume)
-        with open_engine(args.executor, args.workers, args.scheduler) as engine:
-            progress = progress_for(config.budget)
-            campaign.on_sample = progress
-            try:
-                result = campaign.run(engine, args.resume)
-            finally:
-                progress.close()
-        summary = summarize(problem, config, result, engine.kind)
-    finally:
-        store.close()
-    from cegis.runtime.falsify.analysis import write_csv
-
-    write_csv(result.samples, scenario.params, problem.specs, out / "samples.csv")
-    (out / "falsification.json").write_text(json.dumps(summary, indent=2) + "\n")
+    execution = Execution(args.executor, args.workers, args.scheduler, _camera(args.camera))
+    result, summary = falsify(scenario, controller, out, config, execution, args.resume)
     _print_summary(summary, out)
     return 1 if result.counterexamples else 0
 
@@ -147,59 +129,6 @@ def _camera(text: str | None) -> tuple[int, int] | None:
     if not (sep and width.isdigit() and height.isdigit() and int(width) > 0 and int(height) > 0):
         raise CegisError(f"--camera: {text!r} is not WIDTHxHEIGHT (e.g. 64x48)")
     return int(width), int(height)
-
-
-def _number(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
-
-
-def summarize(problem: Any, config: Any, result: Any, executor: str) -> dict[str, Any]:
-    """The falsification.json record (JSON-ready; non-finite numbers become null)."""
-    from cegis.runtime.falsify.analysis import explain, shown, violation_rate
-
-    scenario = problem.scenario
-    space = scenario.params
-    rate = violation_rate(result.samples)
-    template = scenario.controller
-    return {
-        "scenario": str(scenario.source),
-        "name": scenario.name,
-        "units": _UNITS_NOTE,
-        "controller": {p.name: problem.controller[p.name] / p.scale for p in template.params},
-        "controller_units": {p.name: p.unit for p in template.params},
-        "param_units": {p.name: p.unit for p in space.params},
-        "specs": list(problem.specs),
-        "sampler": config.sampler,
-        "seed": config.seed,
-        "budget": config.budget,
-        "batch": config.batch,
-        "executor": executor,
-        "simulations": len(result.samples),
-        "errors": len(result.errors),
-        "counterexamples": len(result.counterexamples),
-        "min_robustness": _number(result.min_robustness),
-        "violation_rate": {
-            "rate": _number(rate.rate),
-            "violations": rate.violations,
-            "trials": rate.trials,
-            "interval": [rate.low, rate.high],
-            "confidence": rate.confidence,
-            "method": "Clopper-Pearson",
-        },
-        "rules": explain(result.samples, space, seed=config.seed),
-        "counterexample_samples": [
-            {
-                "index": s.index,
-                "params": {p.name: shown(p, s.params[p.name]) for p in space.params},
-                "robustness": {k: _number(v) for k, v in s.robustness.items()},
-                "violated": s.violated_specs,
-            }
-            for s in result.counterexamples
-        ],
-        "store": "store.sqlite",
-        "table": "samples.csv",
-        "elapsed_s": round(result.elapsed, 3),
-    }
 
 
 def _print_summary(summary: dict[str, Any], out: Path) -> None:

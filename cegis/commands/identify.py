@@ -1,13 +1,60 @@
-"""Not yet available: this subcommand is filled in by its own issue."""
+"""`cegis identify SCENARIO`: how far the surrogate dynamics are from the simulator.
+
+Samples simulator episodes (random parameters and controller gains, from --seed), maps them
+through alpha, and prints per state the one-step mismatch against the surrogate dynamics (max
+and 99th percentile) and the disturbance interval `x' = rhs + [low, high]` the surrogate needs.
+Exit 0 when every state's declared disturbance covers the samples, 1 when one does not.
+"""
+
+from __future__ import annotations
 
 import argparse
+import json
+import sys
 
 from cegis.diagnostics import CegisError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    parser.add_argument("scenario", metavar="SCENARIO", help="a .scn file")
+    parser.add_argument("--episodes", type=int, default=20, help="episodes to sample (20)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sampled episodes (0)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args: argparse.Namespace) -> int:
-    raise CegisError("cegis identify is not yet available")
+    from cegis.lang import load
+    from cegis.runtime.sim.identify import identify
+
+    if args.episodes < 1:
+        raise CegisError(f"--episodes must be at least 1, not {args.episodes}")
+    scenario = load(args.scenario)
+    progress = None if args.json else _progress
+    result = identify(scenario, args.episodes, args.seed, progress=progress)
+    if args.json:
+        sys.stdout.write(json.dumps({"scenario": scenario.name, **result.to_json()}) + "\n")
+    else:
+        units = _state_units(scenario)
+        print(
+            f"{scenario.name}: {result.transitions} transitions from {result.episodes} episodes "
+            f"(seed {result.seed}), step {scenario.step:g} s"
+        )
+        print(f"  {'state':<8} {'max err':>10} {'p99 err':>10}   needed disturbance     declared")
+        for s in result.states:
+            unit = units.get(s.state, "")
+            rate = f"{unit}/s" if unit else "1/s"
+            declared = f"[{s.declared[0]:.4g}, {s.declared[1]:.4g}]" if s.declared else "none"
+            verdict = "ok" if s.holds else f"{s.outside} outside"
+            print(
+                f"  {s.state:<8} {s.max_error:>10.4g} {s.p99_error:>10.4g}   "
+                f"[{s.needed[0]:.4g}, {s.needed[1]:.4g}] {rate:<6} {declared} ({verdict})"
+            )
+    return 0 if all(s.holds for s in result.states) else 1
+
+
+def _state_units(scenario) -> dict[str, str]:
+    return {s: scenario.signal_units.get(s, "") for s in scenario.surrogate.state}
+
+
+def _progress(done: int, total: int) -> None:
+    print(f"  episode {done}/{total}", file=sys.stderr, flush=True)

@@ -6,6 +6,10 @@ Exit code 0 after a `shutdown` request followed by `exit`, 1 when the client wen
 
 import argparse
 
+from cegis.diagnostics import CegisError
+
+MAX_CHARS = 100_000  # the server's default (cegis.lang.lsp.server.MAX_CHARS, kept equal by a test)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
@@ -14,9 +18,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="talk LSP over stdin/stdout (the default and only transport; accepted because "
         "some editors pass it)",
     )
+    parser.add_argument(
+        "--max-chars",
+        type=int,
+        default=MAX_CHARS,
+        metavar="N",
+        help=f"documents longer than N characters get one warning instead of an analysis "
+        f"(default {MAX_CHARS:,})",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.max_chars < 1:
+        raise CegisError(f"cegis lsp: --max-chars must be positive, not {args.max_chars}")
     from cegis.lang.lsp.server import serve
 
-    return serve()
+    return serve(args.max_chars)

@@ -2,5 +2,5 @@
 
 `positions` converts between our 1-based code-point positions and LSP's 0-based ones, `features`
 answers each request from an Analysis (pure functions), `server` holds the open documents and
-speaks the protocol (pygls 2.x over stdio).
+speaks the protocol (pygls 2.x), `stdio` guards its input and output streams.
 """

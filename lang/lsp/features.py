@@ -89,8 +89,7 @@ def hover(analysis: Analysis, index: LineIndex, line: int, column: int) -> types
     if found is None:
         return None
     span, symbol = found
-    language = "mtl" if symbol.span.file.endswith(".mtl") else "scn"
-    text = f"```{language}\n{symbol.detail}\n```"
+    text = f"```{language_of(symbol.span.file)}\n{symbol.detail}\n```"
     if symbol.span.file != analysis.file:
         text += f"\n\n{symbol.kind} of `{_basename(symbol.span.file)}`, line {symbol.span.line}"
     else:
@@ -99,6 +98,36 @@ def hover(analysis: Analysis, index: LineIndex, line: int, column: int) -> types
         contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value=text),
         range=index.range(span),
     )
+
+
+_MEMBER = re.compile(r"\b([A-Za-z_]\w*)\.([A-Za-z_]\w*)")
+
+
+def member_hover(
+    analysis: Analysis, index: LineIndex, line: int, column: int, names: Names
+) -> types.Hover | None:
+    """What `ego.lane_offset` or `road.heading` under the cursor reads: the observable's unit and
+    meaning, from the registry (the owner's kind from its `new Kind` declaration)."""
+    text = index.lines[line - 1] if 1 <= line <= len(index.lines) else ""
+    for match in _MEMBER.finditer(text):
+        if not match.start() < column <= match.end() + 1:
+            continue
+        owner, member = match.groups()
+        doc = _observables(owner, _unique(analysis.scope), names).get(member)
+        if doc is None:
+            return None
+        where = Span(analysis.file, line, match.start() + 1, line, match.end() + 1)
+        value = f"```{language_of(analysis.file)}\n{owner}.{member}\n```\n\n{doc}"
+        return types.Hover(
+            contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value=value),
+            range=index.range(where),
+        )
+    return None
+
+
+def language_of(file: str) -> str:
+    """The language of a file name or URI: "mtl" or "scn"."""
+    return "mtl" if file.lower().endswith(".mtl") else "scn"
 
 
 def _basename(path: str) -> str:
@@ -114,24 +143,46 @@ def definition(analysis: Analysis, line: int, column: int, locate: Locate) -> li
     return [location] if location is not None else []
 
 
+_IMPORT = re.compile(r'^\s*import\s+"([^"\n]*)"')
+
+
+def import_at(line_text: str, column: int) -> str | None:
+    """The path of an `import "..."` whose quoted text holds the 1-based `column`, as written."""
+    match = _IMPORT.match(line_text)
+    if match and match.start(1) <= column <= match.end(1) + 1:
+        return match.group(1)
+    return None
+
+
+# Symbol kinds shown inside the nearest preceding declaration of another kind in the outline.
+PARENTS = {"controller_param": "controller", "control": "controller"}
+
+
 def document_symbols(analysis: Analysis, index: LineIndex) -> list[types.DocumentSymbol]:
-    """The names this document declares, in the order they appear."""
+    """The names this document declares, in the order they appear; a controller's parameters
+    and control laws inside it."""
     own = sorted(
         (s for s in analysis.symbols if s.span.file == analysis.file),
         key=lambda s: (s.span.line, s.span.column),
     )
-    result = []
+    result: list[types.DocumentSymbol] = []
+    last: dict[str, types.DocumentSymbol] = {}  # the latest symbol of each kind
     for symbol in own:
         where = index.range(symbol.span)
-        result.append(
-            types.DocumentSymbol(
-                name=symbol.name or "?",
-                kind=KINDS.get(symbol.kind, _DEFAULT_KIND)[1],
-                range=where,
-                selection_range=where,
-                detail=symbol.detail,
-            )
+        item = types.DocumentSymbol(
+            name=symbol.name or "?",
+            kind=KINDS.get(symbol.kind, _DEFAULT_KIND)[1],
+            range=where,
+            selection_range=where,
+            detail=symbol.detail,
         )
+        parent = last.get(PARENTS.get(symbol.kind, ""))
+        if parent is None:
+            result.append(item)
+        else:
+            parent.children = [*(parent.children or ()), item]
+            parent.range = types.Range(start=parent.range.start, end=where.end)
+        last[symbol.kind] = item
     return result
 
 

@@ -16,11 +16,12 @@ import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, BinaryIO, TypeVar
+from typing import Any, TypeVar
 
 from cegis.lang.analysis import Analysis
 from cegis.lang.lsp import features
 from cegis.lang.lsp.positions import LineIndex
+from cegis.lang.lsp.stdio import RepairingReader, protocol_stdout
 from lsprotocol import types
 from pygls import uris
 from pygls.lsp.server import LanguageServer
@@ -32,7 +33,10 @@ logger = logging.getLogger("cegis.lsp")
 Analyze = Callable[..., Analysis]  # analyze(text, file, read=...) -> Analysis
 Handler = TypeVar("Handler", bound=Callable[..., Any])
 
-MAX_CHARS = 2_000_000  # longer documents get one diagnostic instead of an analysis
+# Longer documents get one warning instead of an analysis. The editor waits for an analysis on
+# every pause in typing: 99,000 characters of specs (1,350) took 1.7-3 s on a loaded 2-core
+# machine, 245,000 (3,300) 5 s.
+MAX_CHARS = 100_000
 CHANGE_DELAY = 0.15  # seconds of quiet typing before a changed document is analysed
 
 
@@ -55,6 +59,21 @@ def path_key(path: str) -> str:
 def document_file(uri: str) -> str:
     """The file name analyze sees for a URI: its path for file: URIs, else the URI itself."""
     return uris.to_fs_path(uri) or uri
+
+
+def safe_analysis(
+    analyze: Analyze, text: str, file: str, read: Callable[[str], str | None], max_chars: int
+) -> Analysis:
+    """`analyze(text, file, read=read)`, but a document over `max_chars` or a failing analysis
+    becomes one warning on the first line (the failure is logged) instead of an exception."""
+    if len(text) > max_chars:
+        message = f"not analysed: longer than {max_chars:,} characters"
+        return Analysis(file, [_note(file, "LSP001", message)])
+    try:
+        return analyze(text, file, read=read)
+    except Exception as error:  # analyze should never raise; if it does, say so in place
+        logger.exception("cegis lsp: analysing %s failed", file)
+        return Analysis(file, [_note(file, "LSP002", f"internal error while analysing: {error!r}")])
 
 
 def guarded(empty: Callable[[], Any]) -> Callable[[Handler], Handler]:
@@ -143,19 +162,7 @@ class CegisLanguageServer(LanguageServer):
             reads.add(path_key(path))
             return self.read(path)
 
-        if len(text) > self.max_chars:
-            analysis = Analysis(
-                file,
-                [_note(file, "LSP001", f"not analysed: longer than {self.max_chars:,} characters")],
-            )
-        else:
-            try:
-                analysis = self.analyze(text, file, read=read)
-            except Exception as error:  # analyze should never raise; if it does, say so here
-                logger.exception("cegis lsp: analysing %s failed", uri)
-                analysis = Analysis(
-                    file, [_note(file, "LSP002", f"internal error while analysing: {error!r}")]
-                )
+        analysis = safe_analysis(self.analyze, text, file, read, self.max_chars)
         return Entry(version, text, analysis, LineIndex(text, self.encoding), frozenset(reads))
 
     def publish(self, uri: str) -> None:
@@ -212,6 +219,15 @@ class CegisLanguageServer(LanguageServer):
         uri = uris.from_fs_path(os.path.abspath(span.file)) or span.file
         return types.Location(uri=uri, range=LineIndex(text, self.encoding).range(span))
 
+    def locate_file(self, path: str) -> list[types.Location]:
+        """The start of a file that exists (or is open), for going to an imported file."""
+        path = os.path.normpath(path)
+        if self.open_text(path) is None and not os.path.isfile(path):
+            return []
+        start = types.Position(line=0, character=0)
+        uri = uris.from_fs_path(os.path.abspath(path)) or path
+        return [types.Location(uri=uri, range=types.Range(start=start, end=start))]
+
     def position(self, uri: str, position: types.Position) -> tuple[Entry, int, int] | None:
         """The current analysis of a document and an LSP position in it as (line, column)."""
         entry = self.current(uri)
@@ -233,10 +249,6 @@ def _version() -> str:
         return version("cegis")
     except PackageNotFoundError:
         return "0"
-
-
-def _language(uri: str) -> str:
-    return "mtl" if uri.lower().endswith(".mtl") else "scn"
 
 
 def register(server: CegisLanguageServer) -> None:
@@ -306,7 +318,8 @@ def register(server: CegisLanguageServer) -> None:
         if found is None:
             return None
         entry, line, column = found
-        return features.hover(entry.analysis, entry.index, line, column)
+        member = features.member_hover(entry.analysis, entry.index, line, column, ls.names)
+        return member or features.hover(entry.analysis, entry.index, line, column)
 
     @server.feature(types.TEXT_DOCUMENT_DEFINITION)
     @guarded(list)
@@ -315,6 +328,9 @@ def register(server: CegisLanguageServer) -> None:
         if found is None:
             return []
         entry, line, column = found
+        written = features.import_at(entry.index.lines[line - 1], column)
+        if written is not None:
+            return ls.locate_file(os.path.join(os.path.dirname(entry.analysis.file), written))
         return features.definition(entry.analysis, line, column, ls.locate)
 
     @server.feature(
@@ -333,8 +349,8 @@ def register(server: CegisLanguageServer) -> None:
         return features.completion(
             entry.analysis,
             line_text,
-            ls.keywords.get(_language(uri), ()),
-            ls.names if _language(uri) == "scn" else features.NO_NAMES,
+            ls.keywords.get(features.language_of(uri), ()),
+            ls.names if features.language_of(uri) == "scn" else features.NO_NAMES,
             ls.functions,
             ls.units,
         )
@@ -350,7 +366,7 @@ def register(server: CegisLanguageServer) -> None:
         return features.document_symbols(entry.analysis, entry.index)
 
 
-def build() -> CegisLanguageServer:
+def build(max_chars: int = MAX_CHARS) -> CegisLanguageServer:
     """The server with the real checker, keywords, registry names and expression functions."""
     from cegis.lang import KEYWORDS, analyze
     from cegis.lang.units import UNITS
@@ -363,36 +379,17 @@ def build() -> CegisLanguageServer:
         logger.exception("cegis lsp: the registry could not be loaded; no registry completion")
         names = features.NO_NAMES
     units = {name: meaning for name, (_, _, meaning) in UNITS.items()}
-    server = CegisLanguageServer(analyze, KEYWORDS, names, (*FUNCTIONS, *CONSTANTS), units)
+    server = CegisLanguageServer(
+        analyze, KEYWORDS, names, (*FUNCTIONS, *CONSTANTS), units, max_chars=max_chars
+    )
     register(server)
     return server
 
 
-class RepairingReader:
-    """A binary stream whose reads that are not UTF-8 come back with the bad bytes as U+FFFD.
-
-    pygls drops a message whose body is not UTF-8; repaired, a document sent in another
-    encoding still opens, and the checker points at the replacement characters.
-    """
-
-    def __init__(self, stream: BinaryIO) -> None:
-        self.stream = stream
-
-    def readline(self) -> bytes:
-        return self.stream.readline()
-
-    def read(self, size: int = -1) -> bytes:
-        data = self.stream.read(size)
-        try:
-            data.decode("utf-8")
-        except UnicodeDecodeError:
-            return data.decode("utf-8", errors="replace").encode("utf-8")
-        return data
-
-
-def serve() -> int:
+def serve(max_chars: int = MAX_CHARS) -> int:
     """Run the server on stdin/stdout until `exit`; 0 after a `shutdown` request, else 1."""
     logging.basicConfig(stream=sys.stderr, level=logging.WARNING, format="%(name)s: %(message)s")
-    server = build()
-    server.start_io(stdin=RepairingReader(sys.stdin.buffer))  # type: ignore[arg-type]
+    stdout = protocol_stdout()
+    server = build(max_chars)
+    server.start_io(stdin=RepairingReader(sys.stdin.buffer), stdout=stdout)  # type: ignore[arg-type]
     return 0 if server.was_shut_down else 1

@@ -2,8 +2,10 @@
 
 Dependency-light on purpose (numpy only, no cegis imports) so that a peer tool's environment can
 load this file by path. Five cars drive toward -y; car 1 is driven by the falsifier's inputs
-(throttle and brake in [0, 1], piecewise constant over `SEGMENTS` equal pieces of the 100 s
-horizon), cars 2-5 chase the car ahead with a three-mode gap controller:
+(throttle and brake in [0, 1], piecewise constant over `SEGMENTS` pieces of 5 s, the
+competition's input parametrisation), cars 2-5 chase the car ahead with a three-mode gap
+controller (the follower logic is reconstructed from a summary of the published model, so
+robustness values are not comparable with competition figures):
     v_i' = -throttle_i - brake_i * v_i,  y_i' = v_i
     gap_i = y_i - y_{i-1}: > 15 m chase (throttle 1), 10-15 m keep (coast), < 10 m brake (brake 1).
 The specifications are the published CC1-CC5 formulas over the gaps, evaluated with discrete-time
@@ -19,7 +21,7 @@ import numpy as np
 
 HORIZON = 100.0  # s
 DT = 0.1  # s, Euler step and sampling period
-SEGMENTS = 5  # pieces of the piecewise-constant inputs
+SEGMENTS = 20  # pieces of the piecewise-constant inputs
 START = (0.0, 10.0, 20.0, 30.0, 40.0)  # initial positions, m; all cars start at rest
 CHASE_ABOVE = 15.0  # m
 BRAKE_BELOW = 10.0  # m

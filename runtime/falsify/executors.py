@@ -27,9 +27,15 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+# One thread per numeric library in a worker, as Dask's nanny sets for its workers too: the pool
+# already runs one episode per core, so more threads would only contend for the same cores.
+_ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+
+
 def _worker_start() -> None:
-    """In each local worker: whatever a simulator prints to stdout goes to stderr, so the
-    command's own output stays clean."""
+    """In each local worker: one thread per numeric library (set before any of them loads), and
+    whatever a simulator prints to stdout goes to stderr, so the command's output stays clean."""
+    os.environ.update(_ONE_THREAD)
     os.dup2(2, 1)
 
 
@@ -109,8 +115,16 @@ class DaskEngine(Engine):
                 self.client = Client(scheduler, timeout="10s")
         except OSError as error:
             raise CegisError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
+        threads = self.client.nthreads()
+        crowded = sorted(w for w, n in threads.items() if n > 1)
+        if crowded:
+            self.close()
+            raise CegisError(
+                f"Dask worker {crowded[0]} runs {threads[crowded[0]]} threads; start workers with "
+                "--nthreads 1 (an episode owns its process's simulator client)"
+            )
         self.executor = self.client.get_executor(pure=False)
-        self.capacity = max(1, sum(self.client.nthreads().values()))
+        self.capacity = max(1, sum(threads.values()))
 
     def close(self) -> None:
         self.client.close()

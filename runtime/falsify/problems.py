@@ -59,7 +59,7 @@ class ScenarioProblem:
 
 @dataclass(frozen=True)
 class ChasingCarsProblem:
-    """ARCH-COMP chasing cars, one of CC1..CC5 (see chasing_cars): 10 inputs in [0, 1]."""
+    """ARCH-COMP chasing cars, one of CC1..CC5 (see chasing_cars): 40 inputs in [0, 1]."""
 
     spec: str = "CC1"
 

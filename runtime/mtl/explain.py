@@ -1,5 +1,5 @@
-"""Why a formula has its robustness: the predicate and sample that set the value, and when an
-`always` obligation first fails.
+"""Why a formula has its robustness: the predicate and sample that set the value, and when the
+violation is first seen (an `always` failing, an `eventually` missing its deadline).
 
 The exact semantics only ever selects values (min, max, negation), so the robustness at t equals
 the value of one predicate at one sample (or an infinity from an empty window at an end of the
@@ -33,6 +33,8 @@ from cegis.runtime.mtl.formula import (
 from cegis.runtime.mtl.monitor import as_formula, robustness_table
 from cegis.runtime.mtl.samples import check_dt, interval_samples
 
+from cegis.diagnostics import CegisError
+
 
 @dataclass(frozen=True)
 class Cause:
@@ -46,8 +48,8 @@ class Cause:
 
 @dataclass(frozen=True)
 class Explanation:
-    """The robustness at sample `at`, whether it holds (>= 0), the first sample at which an
-    `always` obligation fails (None if it holds), and the cause of the value."""
+    """The robustness at sample `at`, whether it holds (>= 0), the sample at which the
+    violation is first seen (None if it holds; see `_Walker.first_violation`), and the cause."""
 
     robustness: float
     holds: bool
@@ -62,7 +64,10 @@ def explain(
     formula = as_formula(formula)
     dt = check_dt(dt)
     table = robustness_table(formula, signals, dt)
-    walker = _Walker(table, dt, len(table[formula]))
+    n = len(table[formula])
+    if not 0 <= at < n:
+        raise CegisError(f"sample {at} is outside the trace (0 .. {n - 1})")
+    walker = _Walker(table, dt, n)
     value = float(table[formula][at])
     holds = value >= 0
     first = None if holds else walker.first_violation(formula, at)
@@ -147,7 +152,12 @@ class _Walker:
         return self.cause(left, self.first_equal(left, range(t, s, step), v))
 
     def first_violation(self, f: Formula, t: int) -> int | None:
-        """The first sample at which an `always` obligation (under `and`) fails; else t."""
+        """When the obligation of f at t is first seen to fail (None if it holds at t).
+
+        `always`: the first sample of its window where its argument fails (recursively);
+        `and`: the earlier of its failing sides; `eventually`: the end of its window (its
+        deadline, cut at the end of the trace); any other formula: t itself.
+        """
         if self.table[f][t] >= 0:
             return None
         match f:
@@ -158,4 +168,7 @@ class _Walker:
             case And(left, right):
                 found = [self.first_violation(c, t) for c in (left, right)]
                 return min(s for s in found if s is not None)
+            case Eventually():
+                window = self.window(f, t)
+                return window.stop - 1 if len(window) else t
         return t

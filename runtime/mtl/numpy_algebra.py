@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 from cegis.runtime.expr import NUMPY
-from cegis.runtime.mtl.semantics import Algebra
+from cegis.runtime.mtl.formula import Predicate
+from cegis.runtime.mtl.semantics import Algebra, undefined
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
-
-from cegis.diagnostics import CegisError
 
 # Short windows: log2(width) <= 6 vectorised passes beat the filters' per-sample bookkeeping.
 _DOUBLING_UP_TO = 64
@@ -74,10 +73,10 @@ class NumpyAlgebra(Algebra):
     def interleave(self, even: np.ndarray, odd: np.ndarray) -> np.ndarray:
         return np.stack((even, odd), axis=-1).reshape(*even.shape[:-1], -1)
 
-    def predicate(self, value: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    def predicate(self, value: np.ndarray, shape: tuple[int, ...], source: Predicate) -> np.ndarray:
         value = np.broadcast_to(np.asarray(value, dtype=float), shape)
         bad = np.isnan(value)
         if bad.any():
             index = int(np.flatnonzero(bad.reshape(-1))[0]) % shape[-1]
-            raise CegisError(f"predicate {name} is undefined (NaN) at sample {index}")
+            raise undefined(source, index)
         return value

@@ -14,6 +14,7 @@ composition, so the backward recursion is a suffix scan of an associative operat
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import Any
 
@@ -44,7 +45,7 @@ from cegis.diagnostics import CegisError
 Array = Any
 
 
-class Algebra:
+class Algebra(ABC):
     """The array operations the semantics needs, along the last axis (time) of `[..., n]` arrays.
 
     `inf` is the value standing for +infinity (a large finite number in smooth mode).
@@ -53,42 +54,50 @@ class Algebra:
     backend: Backend
     inf: float
 
+    @abstractmethod
     def max2(self, a: Array, b: Array) -> Array:
-        raise NotImplementedError
+        """Elementwise max (soft max in smooth mode)."""
 
+    @abstractmethod
     def min2(self, a: Array, b: Array) -> Array:
-        raise NotImplementedError
+        """Elementwise min (soft min in smooth mode)."""
 
+    @abstractmethod
     def window_max(self, x: Array, width: int) -> Array:
         """out[j] = max(x[j .. j+width-1]), the window cut at the end of the trace."""
-        raise NotImplementedError
 
+    @abstractmethod
     def window_min(self, x: Array, width: int) -> Array:
-        raise NotImplementedError
+        """out[j] = min(x[j .. j+width-1]), the window cut at the end of the trace."""
 
+    @abstractmethod
     def suffix_max(self, x: Array) -> Array:
         """out[j] = max(x[j .. n-1])."""
-        raise NotImplementedError
 
+    @abstractmethod
     def suffix_min(self, x: Array) -> Array:
-        raise NotImplementedError
+        """out[j] = min(x[j .. n-1])."""
 
+    @abstractmethod
     def full(self, shape: tuple[int, ...], value: float) -> Array:
-        raise NotImplementedError
+        """An array of `shape` filled with `value`."""
 
+    @abstractmethod
     def cat(self, a: Array, b: Array) -> Array:
-        raise NotImplementedError
+        """a then b along the last axis."""
 
+    @abstractmethod
     def flip(self, x: Array) -> Array:
-        raise NotImplementedError
+        """x reversed in time."""
 
+    @abstractmethod
     def interleave(self, even: Array, odd: Array) -> Array:
         """[e0, o0, e1, o1, ...] along the last axis (both the same length)."""
-        raise NotImplementedError
 
-    def predicate(self, value: Array, shape: tuple[int, ...], name: str) -> Array:
-        """A predicate's robustness broadcast to `shape`; NaN is a CegisError naming it."""
-        raise NotImplementedError
+    @abstractmethod
+    def predicate(self, value: Array, shape: tuple[int, ...], source: Predicate) -> Array:
+        """The robustness `value` of predicate `source` broadcast to `shape`; NaN is a
+        CegisError naming the predicate (see `undefined`)."""
 
 
 def robustness_signals(
@@ -128,9 +137,7 @@ class _Evaluator:
             case Const(value):
                 return alg.full(self.shape, inf if value else -inf)
             case Predicate():
-                return alg.predicate(
-                    predicate_value(f, self.env, alg.backend), self.shape, to_text(f)
-                )
+                return alg.predicate(predicate_value(f, self.env, alg.backend), self.shape, f)
             case Not(arg):
                 return -self.value(arg)
             case And(left, right):
@@ -208,6 +215,11 @@ def predicate_value(p: Predicate, env: Mapping[str, Array], backend: Backend) ->
         case "!=":
             return backend.abs(left - right)
     raise CegisError(f"unknown comparison {p.op!r} in {expr_text(p.left)} {p.op} ...")
+
+
+def undefined(source: Predicate, index: object) -> CegisError:
+    """The error for a predicate whose value is NaN (e.g. inf - inf) at `index`."""
+    return CegisError(f"predicate {to_text(source)} is undefined (NaN) at sample {index}")
 
 
 def until_scan(alg: Algebra, x: Array, y: Array) -> Array:

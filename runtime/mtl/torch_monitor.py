@@ -8,8 +8,10 @@ Two modes share the semantics of cegis.runtime.mtl.semantics (and so RTAMT's con
   every sample and the value tends to the exact one as T -> 0 (each soft max of k values is within
   T*log(k) above the max). It is not a sound bound: re-check candidates with the exact mode.
 
-Sliding windows use van Herk/Gil-Werman blocks (cumulative max or log-sum-exp inside blocks of
-the window's width), so time and memory are linear in the trace length whatever the window.
+Sliding windows use van Herk/Gil-Werman blocks (a running max, or logcumsumexp, inside blocks of
+the window's width): time and memory linear in the trace length whatever the window. Short
+smooth windows (up to 128 samples) are instead log-sum-exps of disjoint dyadic segments, at most
+7 elementwise passes, which is faster on CPU than torch's logcumsumexp.
 In smooth mode infinities are carried as a large finite sentinel (so gradients never see inf - inf)
 and mapped back to +-inf in the result.
 """
@@ -22,14 +24,39 @@ from typing import Any
 
 import torch
 from cegis.runtime.expr import torch_backend
-from cegis.runtime.mtl.formula import Formula
+from cegis.runtime.mtl.formula import Formula, Predicate
 from cegis.runtime.mtl.monitor import as_formula, needed_signals
 from cegis.runtime.mtl.samples import check_dt
-from cegis.runtime.mtl.semantics import Algebra, robustness_signals
+from cegis.runtime.mtl.semantics import Algebra, robustness_signals, undefined
 
 from cegis.diagnostics import CegisError
 
 Tensor = torch.Tensor
+
+
+def van_herk(
+    x: Tensor,
+    width: int,
+    cum: Callable[[Tensor], Tensor],
+    combine: Callable[[Tensor, Tensor], Tensor],
+    pad: float,
+) -> Tensor:
+    """Forward window of `width` (cut at the end) by van Herk/Gil-Werman, linear in length.
+
+    In blocks of `width`, the window starting at j is the suffix of j's block (from j) plus the
+    prefix of the next block up to j + width - 1: two disjoint parts (just the first when j
+    starts a block), each a running `cum` inside a block. `pad` is the identity of `combine`.
+    """
+    n = x.shape[-1]
+    length = -(-(n + width - 1) // width) * width
+    filler = torch.full(x.shape[:-1] + (length - n,), pad, dtype=x.dtype, device=x.device)
+    blocks = torch.cat((x, filler), dim=-1).reshape(*x.shape[:-1], length // width, width)
+    prefix = cum(blocks).reshape(*x.shape[:-1], length)
+    suffix = torch.flip(cum(torch.flip(blocks, dims=(-1,))), dims=(-1,))
+    head = suffix.reshape(*x.shape[:-1], length)[..., :n]
+    tail = prefix[..., width - 1 : width - 1 + n]
+    starts = torch.arange(n, device=x.device) % width == 0
+    return torch.where(starts, head, combine(head, tail))
 
 
 class TorchAlgebra(Algebra):
@@ -52,7 +79,7 @@ class TorchAlgebra(Algebra):
         return torch.cummax(x, dim=-1).values
 
     def window_max(self, x: Tensor, width: int) -> Tensor:
-        return self._blocks(x, width, self.cummax, self.max2, -self.inf)
+        return van_herk(x, width, self.cummax, torch.maximum, -math.inf)
 
     def window_min(self, x: Tensor, width: int) -> Tensor:
         return -self.window_max(-x, width)
@@ -75,38 +102,22 @@ class TorchAlgebra(Algebra):
     def interleave(self, even: Tensor, odd: Tensor) -> Tensor:
         return torch.stack((even, odd), dim=-1).reshape(*even.shape[:-1], -1)
 
-    def predicate(self, value: Any, shape: tuple[int, ...], name: str) -> Tensor:
+    def predicate(self, value: Any, shape: tuple[int, ...], source: Predicate) -> Tensor:
         value = torch.as_tensor(value, dtype=self.dtype, device=self.device).expand(shape)
         bad = torch.isnan(value)
         if bool(bad.any()):
             index = tuple(int(i) for i in torch.nonzero(bad)[0])
-            raise CegisError(f"predicate {name} is undefined (NaN) at index {index}")
+            raise undefined(source, index)
         return value
 
-    def _blocks(
-        self,
-        x: Tensor,
-        width: int,
-        cum: Callable[[Tensor], Tensor],
-        combine: Callable[[Tensor, Tensor], Tensor],
-        pad: float,
-    ) -> Tensor:
-        """Forward window of `width` (cut at the end) by van Herk/Gil-Werman.
 
-        In blocks of `width`, the window starting at j is the suffix of j's block (from j) plus
-        the prefix of the next block up to j + width - 1: two disjoint parts (one if j starts a
-        block), each a cumulative op inside a block.
-        """
-        n = x.shape[-1]
-        length = -(-(n + width - 1) // width) * width
-        padded = self.cat(x, self.full(x.shape[:-1] + (length - n,), pad))
-        blocks = padded.reshape(*x.shape[:-1], length // width, width)
-        prefix = cum(blocks).reshape(*x.shape[:-1], length)
-        suffix = self.flip(cum(self.flip(blocks))).reshape(*x.shape[:-1], length)
-        head = suffix[..., :n]
-        tail = prefix[..., width - 1 : width - 1 + n]
-        starts = torch.arange(n, device=self.device) % width == 0
-        return torch.where(starts, head, combine(head, tail))
+# Smooth windows up to this width (and suffixes of traces up to this length) use <= 7 passes
+# of logaddexp, faster than torch's logcumsumexp kernel at these sizes.
+_DOUBLING_UP_TO = 128
+
+
+def _logcumsumexp(z: Tensor) -> Tensor:
+    return torch.logcumsumexp(z, dim=-1)
 
 
 class SmoothAlgebra(TorchAlgebra):
@@ -128,12 +139,46 @@ class SmoothAlgebra(TorchAlgebra):
     def min2(self, a: Tensor, b: Tensor) -> Tensor:
         return -self.max2(-a, -b)
 
-    def cummax(self, x: Tensor) -> Tensor:
-        t = self.temperature
-        return t * torch.logcumsumexp(x / t, dim=-1)
+    def window_max(self, x: Tensor, width: int) -> Tensor:
+        """Soft max over [j, j+width-1]: log-sum-exp of the disjoint dyadic segments given by
+        the bits of width (log2(width) cheap passes) for short windows; van Herk blocks of
+        logcumsumexp (linear, but a slower kernel) for long ones."""
+        z = x / self.temperature
+        if width > _DOUBLING_UP_TO:
+            pad = -self.inf / self.temperature
+            return self.temperature * van_herk(z, width, _logcumsumexp, torch.logaddexp, pad)
+        levels = [z]  # levels[k][j]: log-sum-exp over [j, j + 2^k - 1], cut at the end
+        while 2 ** len(levels) <= width:
+            m = levels[-1]
+            levels.append(torch.logaddexp(m, self._shift(m, 2 ** (len(levels) - 1))))
+        out, offset = None, 0
+        for k in reversed(range(len(levels))):
+            if width >> k & 1:
+                part = self._shift(levels[k], offset)
+                out = part if out is None else torch.logaddexp(out, part)
+                offset += 1 << k
+        return self.temperature * out
 
-    def predicate(self, value: Any, shape: tuple[int, ...], name: str) -> Tensor:
-        return super().predicate(value, shape, name).clamp(-self.inf, self.inf)
+    def suffix_max(self, x: Tensor) -> Tensor:
+        """Soft max over [j, n-1]: doubling (a Hillis-Steele scan of log-sum-exp) for short
+        traces, a reversed logcumsumexp for long ones."""
+        z, span = x / self.temperature, 1
+        if x.shape[-1] > _DOUBLING_UP_TO:
+            return self.temperature * self.flip(_logcumsumexp(self.flip(z)))
+        while span < x.shape[-1]:
+            z = torch.logaddexp(z, self._shift(z, span))
+            span *= 2
+        return self.temperature * z
+
+    def _shift(self, z: Tensor, k: int) -> Tensor:
+        """z[j + k] on the temperature-scaled values, the empty-window sentinel past the end."""
+        n, empty = z.shape[-1], -self.inf / self.temperature
+        if k >= n:
+            return self.full(z.shape, empty)
+        return self.cat(z[..., k:], self.full(z.shape[:-1] + (k,), empty))
+
+    def predicate(self, value: Any, shape: tuple[int, ...], source: Predicate) -> Tensor:
+        return super().predicate(value, shape, source).clamp(-self.inf, self.inf)
 
     def restore_infinities(self, x: Tensor) -> Tensor:
         """The sentinel (or beyond) back to +-inf."""
@@ -157,18 +202,19 @@ def robustness(
     formula = as_formula(formula)
     dt = check_dt(dt)
     env = _prepare(formula, signals)
-    if not env:
-        raise CegisError("the formula reads no signal: nothing gives the trace's shape")
+    shaped = env or {k: torch.as_tensor(v) for k, v in signals.items()}
+    if not shaped:
+        raise CegisError("no signal given: nothing gives the traces' shape")
     try:
-        shape = torch.broadcast_shapes(*(v.shape for v in env.values()))
+        shape = torch.broadcast_shapes(*(v.shape for v in shaped.values()))
     except RuntimeError:
-        sizes = ", ".join(f"{k} {tuple(v.shape)}" for k, v in env.items())
+        sizes = ", ".join(f"{k} {tuple(v.shape)}" for k, v in shaped.items())
         raise CegisError(f"signals of different shapes: {sizes}") from None
     if len(shape) == 0 or shape[-1] == 0:
         raise CegisError("the traces have no samples")
-    first = next(iter(env.values()))
+    first = next(iter(shaped.values()))
     dtype = torch.promote_types(first.dtype, torch.float32)
-    for values in env.values():
+    for values in shaped.values():
         dtype = torch.promote_types(dtype, values.dtype)
     if temperature is None:
         algebra: TorchAlgebra = TorchAlgebra(dtype, first.device)

@@ -10,7 +10,7 @@ bit-for-bit reproducible and any number of them can run in one process.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,10 +29,11 @@ from cegis.diagnostics import CegisError
 @dataclass(frozen=True)
 class EpisodeOptions:
     """Knobs that do not change the scenario: a camera size for every camera (tests and quick
-    runs) and a shorter horizon (s)."""
+    runs), a shorter horizon (s), and a callback that sees each step's camera frame."""
 
     camera_size: tuple[int, int] | None = None
     horizon: float | None = None
+    on_frame: Callable[[Frame], None] | None = None  # sees the first camera's frame each step
 
 
 def run_episode(
@@ -74,6 +75,7 @@ class Episode:
         cid = client.reset(world_class.physics_dt)
         properties = {k: _scalar(evaluate(e, params)) for k, e in scenario.world.properties.items()}
         self.world: World = world_class(cid, properties, agent_setups(scenario, params))
+        self.ego = self.world.ego_name
         self.modules = [
             (binding.output, binding.module, self._module(binding.module, binding.options))
             for binding in scenario.perception
@@ -107,9 +109,11 @@ class Episode:
                     if module.camera not in frames:
                         frames[module.camera] = self.world.render(module.camera)
                     frame = frames[module.camera]
-                value = float(module.estimate(Sensors(frame, observables)))
+                value = float(module.estimate(Sensors(frame, observables, self.ego)))
                 estimates[output].append(value)
                 env[output] = value
+            if self.options.on_frame is not None and frames:
+                self.options.on_frame(next(iter(frames.values())))
             with np.errstate(all="ignore"):
                 for name, expr in scenario.controller.law:
                     env[name] = float(evaluate(expr, env))
@@ -137,7 +141,7 @@ class Episode:
                 true_values = signals[truth]
             else:
                 estimated = registry().perception[module_name].estimates
-                key = estimated if "." in estimated else f"ego.{estimated}"
+                key = estimated if "." in estimated else f"{self.ego}.{estimated}"
                 true_values = table.get(key, np.full(n, math.nan))
             perception[output] = PerceptionTrace(
                 truth,

@@ -24,11 +24,17 @@ LENGTH = 4.4  # m, bumper to bumper
 REAR_OVERHANG = 0.9  # m, from the rear axle (the car's reference point) to the rear bumper
 FRONT_OVERHANG = LENGTH - REAR_OVERHANG - WHEELBASE  # m, front axle to front bumper
 MAX_STEER = 0.6  # rad, the steering hinges' travel
+STEER_GAIN = 0.6  # steering hinges settle within about 25 ms (6 physics steps)
+STEER_TORQUE = 8000.0  # N m at each steering hinge (more would yaw the body by reaction)
 MAX_BRAKE = 10.0  # m/s^2, about what the tyres' friction allows
 _WHEELS = (2, 3, 5, 7)
 _STEERING = (4, 6)
-# A stiff, damped tyre contact: PyBullet's default lets the heavy car bounce and the wheels slip.
-_TYRE = {"contactStiffness": 3e6, "contactDamping": 3e4}
+_CHASSIS = 1
+# Tyres: a stiff, damped contact (PyBullet's default lets the heavy car bounce and the wheels
+# slip) and a high friction coefficient: PyBullet's rigid-cylinder contact at mu = 1 gives half
+# a real tyre's cornering response; at 2 a full-lock turn at 6 m/s yaws 85% as fast as the
+# kinematic bicycle says.
+_TYRE = {"contactStiffness": 3e6, "contactDamping": 3e4, "lateralFriction": 2.0}
 
 
 @dataclass(frozen=True)
@@ -63,8 +69,14 @@ def paint(cid: int, body: int, rgba: tuple[float, float, float, float]) -> None:
         p.changeVisualShape(body, link, rgbaColor=colour, physicsClientId=cid)
 
 
+SETTLE_TIME = 0.1  # s standing still before t = 0, so that the tyres' contacts are established
+
+
 class Car:
-    """A physics car in the current world, driven by `steer` (rad) and `brake` (m/s^2)."""
+    """A physics car in the current world, driven by `steer` (rad) and `brake` (m/s^2).
+
+    It is created standing; the world lets it settle for SETTLE_TIME and then `launch`es it at
+    its initial speed (a car dropped in moving would coast for ~0.1 s before its brakes grip)."""
 
     def __init__(
         self,
@@ -79,23 +91,32 @@ class Car:
         self._scale_dynamics()
         if rgba is not None:
             paint(cid, self.body, rgba)
-        self.reference_speed = speed
+        self.initial_speed = speed
+        self.reference_speed = 0.0
         self.steer_command = 0.0
         self.brake_command = 0.0
-        direction = (math.cos(pose.yaw) * speed, math.sin(pose.yaw) * speed, 0.0)
-        p.resetBaseVelocity(self.body, direction, (0, 0, 0), physicsClientId=cid)
-        for joint in _WHEELS:
-            p.resetJointState(self.body, joint, 0.0, speed / WHEEL_RADIUS, physicsClientId=cid)
         for joint in range(p.getNumJoints(self.body, physicsClientId=cid)):
             p.setJointMotorControl2(
                 self.body, joint, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=cid
             )
         self._drive()
 
+    def launch(self) -> None:
+        """Give the (settled, standing) car its initial speed along its heading."""
+        p = pybullet()
+        speed = self.initial_speed
+        yaw = self.pose().yaw
+        direction = (math.cos(yaw) * speed, math.sin(yaw) * speed, 0.0)
+        p.resetBaseVelocity(self.body, direction, (0, 0, 0), physicsClientId=self.cid)
+        for joint in _WHEELS:
+            p.resetJointState(self.body, joint, 0.0, speed / WHEEL_RADIUS, physicsClientId=self.cid)
+        self.reference_speed = speed
+        self._drive()
+
     def _scale_dynamics(self) -> None:
         """globalScaling scales geometry only: give the links a full-size car's mass (in
         proportion to the racecar's) and the inertia of their shapes (cylinder wheels, a box
-        body), so that the motors and tyres see realistic loads."""
+        body, small balls for the rest), so that motors and tyres see realistic loads."""
         p = pybullet()
         links = range(-1, p.getNumJoints(self.body, physicsClientId=self.cid))
         masses = {
@@ -108,22 +129,23 @@ class Car:
                 r, w = WHEEL_RADIUS, 0.045 * SCALE
                 across = mass * (3 * r * r + w * w) / 12
                 inertia = (across, across, mass * r * r / 2)
-            else:
+            elif link == _CHASSIS:
                 a, b, c = LENGTH, 1.8, 0.6
                 inertia = (
                     mass * (b * b + c * c) / 12,
                     mass * (a * a + c * c) / 12,
                     mass * (a * a + b * b) / 12,
                 )
+            else:  # small parts (steering hinges, sensors): a 0.2 m ball
+                inertia = (0.4 * mass * 0.04,) * 3
             p.changeDynamics(
                 self.body,
                 link,
                 mass=mass,
                 localInertiaDiagonal=inertia,
-                lateralFriction=1.0,
                 linearDamping=0.0,  # PyBullet's default damping would act as a drag of
                 angularDamping=0.0,  # about 0.5 m/s^2 at 12 m/s
-                **(_TYRE if link in _WHEELS else {}),
+                **(_TYRE if link in _WHEELS else {"lateralFriction": 1.0}),
                 physicsClientId=self.cid,
             )
 
@@ -158,7 +180,8 @@ class Car:
             _STEERING,
             p.POSITION_CONTROL,
             targetPositions=[self.steer_command] * 2,
-            forces=[MASS * 20.0] * 2,
+            forces=[STEER_TORQUE] * 2,
+            positionGains=[STEER_GAIN] * 2,
             physicsClientId=self.cid,
         )
 

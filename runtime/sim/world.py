@@ -34,6 +34,7 @@ class World:
     `<world thing>.<name>` (e.g. `road.heading`)."""
 
     physics_dt: float = 1.0 / 240.0  # s; the racecar is unstable at steps >= 1/50 s
+    ego_name: str = "ego"  # the agent the controller drives and the cameras ride on
 
     def __init__(self, cid: int, properties: Mapping[str, Value], agents: Sequence[AgentSetup]):
         self.cid = cid

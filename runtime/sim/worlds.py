@@ -15,6 +15,7 @@ from cegis.runtime.sim.vehicle import (
     FRONT_OVERHANG,
     LENGTH,
     REAR_OVERHANG,
+    SETTLE_TIME,
     WHEELBASE,
     Car,
     Pose,
@@ -59,6 +60,18 @@ class StraightRoad(World):
                 self._add_car(agent)
         self.ego = self.cars[self.ego_name]
         paint(cid, self.ego.body, _INVISIBLE)
+        self.launched = False
+
+    def launch(self) -> None:
+        """Let every car settle standing, then give each its initial speed (time stays 0)."""
+        p = pybullet()
+        for _ in range(int(round(SETTLE_TIME / self.physics_dt))):
+            for car in self.cars.values():
+                car.before_step(self.physics_dt)
+            p.stepSimulation(physicsClientId=self.cid)
+        for car in self.cars.values():
+            car.launch()
+        self.launched = True
 
     def _lane(self, agent: AgentSetup) -> int:
         lane = int(_number(agent.properties, "lane", 0))
@@ -85,6 +98,8 @@ class StraightRoad(World):
 
     def advance(self, duration: float) -> None:
         p = pybullet()
+        if not self.launched:
+            self.launch()
         steps = max(1, int(round(duration / self.physics_dt)))
         for _ in range(steps):
             for car in self.cars.values():
@@ -93,6 +108,8 @@ class StraightRoad(World):
         self.time += steps * self.physics_dt
 
     def observables(self) -> dict[str, float]:
+        if not self.launched:
+            self.launch()
         values = {"road.heading": 0.0}
         for name, car in self.cars.items():
             pose = car.pose()

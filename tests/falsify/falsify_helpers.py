@@ -1,9 +1,11 @@
 """Problems for the campaign tests, importable by spawned workers (the tests put this folder on
-sys.path): a quick 2-d black box, a deliberately faulty one, and a slow wrapper for kill tests."""
+sys.path): a quick 2-d black box, deliberately faulty ones, and a slow wrapper for kill tests.
+Only light modules are imported at the top, so a fresh worker starts quickly."""
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from collections.abc import Mapping
@@ -11,10 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
-from cegis.runtime.falsify.executors import LocalEngine
 from cegis.runtime.falsify.problems import ChasingCarsProblem
-from cegis.runtime.falsify.store import Store
 from cegis.runtime.scenario import Options, Param, ParamSpace, Range
 from cegis.runtime.trace import Trace
 
@@ -76,6 +75,30 @@ class Faulty:
 
 
 @dataclass(frozen=True)
+class Stuck:
+    """x in [0, 1]: for x < 0.3 the episode blocks the alarm signal and hangs, as a simulator
+    stuck in native code would; otherwise rho = x - 0.5."""
+
+    @property
+    def space(self) -> ParamSpace:
+        return ParamSpace((Param("x", Range(0.0, 1.0)),))
+
+    @property
+    def specs(self) -> tuple[str, ...]:
+        return ("spec",)
+
+    def evaluate(self, params: Mapping[str, Any]) -> tuple[dict[str, float], Trace | None]:
+        x = float(params["x"])
+        if x < 0.3:
+            signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGALRM])
+            time.sleep(120)
+        return {"spec": x - 0.5}, None
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": "stuck"}
+
+
+@dataclass(frozen=True)
 class Slow:
     """Another problem, `delay` seconds slower per episode."""
 
@@ -98,7 +121,7 @@ class Slow:
         return {"kind": "slow", "inner": self.inner.describe()}
 
 
-KILL_CONFIG = CampaignConfig(sampler="bayesian", budget=40, seed=7, batch=4)
+KILL_CONFIG = {"sampler": "bayesian", "budget": 40, "seed": 7, "batch": 4}
 
 
 def kill_problem(delay: float) -> Slow:
@@ -107,8 +130,13 @@ def kill_problem(delay: float) -> Slow:
 
 def drive(out: str, delay: float, resume: bool) -> None:
     """The campaign the kill-and-resume test runs in a subprocess."""
+    from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
+    from cegis.runtime.falsify.executors import LocalEngine
+    from cegis.runtime.falsify.store import Store
+
     with LocalEngine(2) as engine, Store(out) as store:
-        Campaign(kill_problem(delay), KILL_CONFIG, store).run(engine, resume=resume)
+        config = CampaignConfig(**KILL_CONFIG)
+        Campaign(kill_problem(delay), config, store).run(engine, resume=resume)
 
 
 if __name__ == "__main__":

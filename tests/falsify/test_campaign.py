@@ -84,3 +84,18 @@ def test_engine_choices_are_checked():
         open_engine("ray")
     with pytest.raises(CegisError, match="at least 1"):
         CampaignConfig(budget=0)
+
+
+def test_dask_workers_with_several_threads_are_refused():
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=2,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        pytest.raises(CegisError, match="--nthreads 1"),
+    ):
+        DaskEngine(cluster.scheduler_address)

@@ -8,12 +8,13 @@ import sys
 import time
 from pathlib import Path
 
-from cegis.runtime.falsify.campaign import Campaign
+from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import LocalEngine
 from cegis.runtime.falsify.store import Store
 from falsify_helpers import KILL_CONFIG, kill_problem
 
 HELPERS = Path(__file__).with_name("falsify_helpers.py")
+CONFIG = CampaignConfig(**KILL_CONFIG)
 
 
 def snapshot(path):
@@ -44,23 +45,23 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
         # Kill inside a batch (some of its samples stored, some running) after a few batches.
         while child.poll() is None and time.monotonic() < deadline:
             count = _count(killed)
-            if count >= 10 and count % KILL_CONFIG.batch:
+            if count >= 10 and count % CONFIG.batch:
                 break
             time.sleep(0.02)
     finally:
         os.killpg(child.pid, signal.SIGKILL)
         child.wait()
     done_before = _count(killed)
-    assert 10 <= done_before < KILL_CONFIG.budget, "the kill must land mid-campaign"
-    assert done_before % KILL_CONFIG.batch, "the kill must land inside a batch"
+    assert 10 <= done_before < CONFIG.budget, "the kill must land mid-campaign"
+    assert done_before % CONFIG.batch, "the kill must land inside a batch"
 
     with LocalEngine(2) as engine, Store(killed) as store:
-        Campaign(kill_problem(0.0), KILL_CONFIG, store).run(engine, resume=True)
+        Campaign(kill_problem(0.0), CONFIG, store).run(engine, resume=True)
     reference = tmp_path / "reference.sqlite"
     with LocalEngine(2) as engine, Store(reference) as store:
-        Campaign(kill_problem(0.0), KILL_CONFIG, store).run(engine)
+        Campaign(kill_problem(0.0), CONFIG, store).run(engine)
 
     resumed, expected = snapshot(killed), snapshot(reference)
-    assert len(resumed[0]) == KILL_CONFIG.budget
+    assert len(resumed[0]) == CONFIG.budget
     assert resumed == expected
     assert expected[1], "the campaign must have found counterexamples to compare traces"

@@ -163,6 +163,80 @@ BROKEN = [
     ("scn-missing-step", "scn", SCN.replace("step 50 ms\n", ""), "E501", 1, 1),
     ("scn-step-unit", "scn", SCN.replace("step 50 ms", "step 50 m"), "E302", 4, 6),
     ("scn-bad-perceive-target", "scn", SCN.replace("d_hat = d +", "e_hat = d +"), "E201", 23, 5),
+    ("scn-import-has-errors", "scn", SCN, "E208", 2, 8, MTL.replace("1 m)", "1 m")),
+    (
+        "scn-spec-reads-undefined",
+        "scn",
+        SCN[: -len("ok\n")] + "ok2\n",
+        "E221",
+        25,
+        9,
+        MTL + "signal q : m\nspec ok2 = q > 0\n",
+    ),
+    (
+        "scn-no-ego",
+        "scn",
+        SCN.replace("ego = new Car", "car = new Car").replace("ego.", "car."),
+        "E503",
+        1,
+        1,
+    ),
+    ("scn-no-require", "scn", SCN[: -len("require ok\n")], "E509", 1, 1),
+    (
+        "scn-no-law",
+        "scn",
+        SCN.replace("  steer = k * d_hat / 1 m\n", "").replace("sin(steer)", "sin(0)"),
+        "E505",
+        9,
+        12,
+    ),
+    (
+        "scn-no-dynamics-block",
+        "scn",
+        SCN.replace("  dynamics\n    d' = v * sin(steer)\n    v' = 0\n", ""),
+        "E508",
+        11,
+        1,
+    ),
+    ("scn-list-in-law", "scn", SCN.replace("k * d_hat / 1 m", "[1, 2]"), "E304", 10, 11),
+    (
+        "scn-condition-needed",
+        "scn",
+        SCN.replace("k * d_hat / 1 m", "if d_hat then 1 else 0"),
+        "E303",
+        10,
+        14,
+    ),
+]
+
+
+# (id, language, text, code, line, column): a clean file but for this one warning or note.
+WARNED = [
+    ("unused-signal", "mtl", MTL + "signal w : s\n", "W601", 3, 8),
+    ("unused-param", "scn", SCN.replace("ego =", "param w = Range(0, 1)\nego ="), "W602", 7, 7),
+    ("unused-controller-param", "scn", SCN.replace("= -1)", "= -1, q in [0, 1])"), "W602", 9, 33),
+    (
+        "unread-output",
+        "scn",
+        SCN.replace("controller", "perception compass -> t_hat\ncontroller").replace(
+            "  require ok", "    t_hat = 0\n  require ok"
+        ),
+        "I603",
+        9,
+        23,
+    ),
+    ("depth-past-horizon", "scn", SCN, "W604", 25, 9, MTL.replace("always", "always[0, 3 s]")),
+    ("unrequired-spec", "scn", SCN, "W605", 2, 8, MTL + "spec other = d > 0\n"),
+    (
+        "unread-observe",
+        "scn",
+        SCN.replace("surrogate", "observe\n  x = ego.speed\nsurrogate"),
+        "W606",
+        12,
+        3,
+    ),
+    ("horizon-not-whole", "scn", SCN.replace("after 2 s", "after 2.01 s"), "W607", 5, 17),
+    ("plain-number-km-h", "mtl", "signal v : km/h\nspec a = v <= 50\n", "W608", 2, 15),
 ]
 
 
@@ -177,11 +251,10 @@ def test_there_are_at_least_25_broken_files():
     assert len({case[0] for case in BROKEN}) == len(BROKEN)
 
 
-@pytest.mark.parametrize(
-    "language,text,code,line,column", [c[1:] for c in BROKEN], ids=[c[0] for c in BROKEN]
-)
-def test_broken_file(language, text, code, line, column):
-    analysis = analyze(text, f"/w/t.{language}", files())
+@pytest.mark.parametrize("case", BROKEN, ids=[c[0] for c in BROKEN])
+def test_broken_file(case):
+    _, language, text, code, line, column, *mtl = case
+    analysis = analyze(text, f"/w/t.{language}", files(*mtl))
     errors = [(d.code, d.line, d.column) for d in analysis.diagnostics if d.is_error]
     assert errors == [(code, line, column)]
 
@@ -211,3 +284,25 @@ def test_syntax_messages_are_in_words_not_terminal_names():
             assert terminal not in d.message
     (d,) = analyze("signal d : m\nspec a = (d + 1 2\n", "/w/t.mtl").diagnostics
     assert "expected ')' or an operator" in d.message
+
+
+@pytest.mark.parametrize("case", WARNED, ids=[c[0] for c in WARNED])
+def test_warning(case):
+    _, language, text, code, line, column, *mtl = case
+    analysis = analyze(text, f"/w/t.{language}", files(*mtl))
+    assert [(d.code, d.line, d.column) for d in analysis.diagnostics] == [(code, line, column)]
+
+
+def test_absurdly_deep_nesting_is_a_diagnostic_not_a_crash():
+    text = "signal x : m\nspec a = x" + " + x" * 3000 + " > 0\n"
+    (d,) = analyze(text, "/w/t.mtl").diagnostics
+    assert (d.code, d.line, d.column) == ("E106", 1, 1)
+
+
+def test_hints_for_other_tools_operators_and_statement_forms():
+    (d,) = analyze("signal x : m\nspec a = (x > 0) iff (x < 1)\n", "/w/t.mtl").diagnostics
+    assert d.hint == "there is no iff: write (a implies b) and (b implies a)"
+    text = SCN[: -len("require ok\n")] + "require always (d > 0)\n"
+    (d,) = analyze(text, "/w/t.scn", files()).diagnostics
+    assert (d.line, d.column) == (25, 16)
+    assert d.hint.startswith("require SPEC, ...")

@@ -1,5 +1,6 @@
 """Mutated shipped examples: no exception escapes analyze or lint, every error is positioned."""
 
+import re
 from pathlib import Path
 
 from cegis.lang import analyze, lint_paths
@@ -38,8 +39,13 @@ def check(text: str, file: str) -> None:
         assert 1 <= d.column <= len(lines[d.line - 1]) + 1, d
         assert (d.end_line, d.end_column) >= (d.line, d.column), d
         assert d.end_line <= len(lines), d
+        if d.code == "E101":  # in words, never lark's terminal names (RPAR, _NL, __ANON_0)
+            words = re.sub(r"'[^']*'|number \S+", "", d.message)  # what the user typed
+            assert not re.search(r"\b_*[A-Z][A-Z_0-9]{2,}\b", words), d.message
     for symbol in analysis.symbols:
         assert symbol.span.file == file
+    for ref in analysis.references:
+        assert ref.span.file == file and 1 <= ref.span.line <= len(lines), ref
 
 
 @st.composite

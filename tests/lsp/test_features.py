@@ -15,6 +15,7 @@ import "lane.mtl"
 param d0 = Range(-0.4, 0.4) m   # 😀 before nothing
 ego = new Car with lane_offset d0
 require bounded
+  d = ego.lane_offset + road.heading + ego.wings
 """
 
 
@@ -90,6 +91,24 @@ def test_definition_resolves_through_locate():
     assert features.definition(ANALYSIS, use.line, use.column, lambda where: None) == []
 
 
+def test_a_controllers_parameters_and_laws_are_inside_it_in_the_outline():
+    text = "param a = Range(0, 1)\ncontroller c(k in [0, 1] = 0.5)\n  u = k * a\n"
+    symbols = [
+        Symbol("a", "param", span(text, SCN, "a"), "param a"),
+        Symbol("c", "controller", span(text, SCN, "c("), "controller c"),
+        Symbol("k", "controller_param", span(text, SCN, "k in"), "k in [0, 1]"),
+        Symbol("u", "control", span(text, SCN, "u ="), "control u"),
+    ]
+    index = LineIndex(text)
+    outline = features.document_symbols(Analysis(SCN, symbols=symbols), index)
+    assert [s.name for s in outline] == ["a", "c"]
+    controller = outline[1]
+    assert [s.name for s in controller.children] == ["k", "u"]
+    assert controller.range.start == controller.selection_range.start
+    assert controller.range.end == index.range(symbols[3].span).end  # encloses its children
+    assert outline[0].children is None
+
+
 def test_document_symbols_in_source_order():
     result = features.document_symbols(ANALYSIS, INDEX)
     assert [s.name for s in result] == ["d0", "ego"]
@@ -146,3 +165,25 @@ def test_units_lead_the_completion_after_a_number_or_a_bracket():
 def test_no_units_after_a_name_ending_in_a_digit():
     items = features.completion(ANALYSIS, "  steer = p1 ", ("param",), NAMES, (), UNITS)
     assert not {"km", "s"} & labels(items)
+
+
+def test_the_import_under_the_cursor():
+    line = 'import "../specs/lane.mtl"   # the specs'
+    assert features.import_at(line, line.index("specs") + 1) == "../specs/lane.mtl"
+    assert features.import_at(line, line.index('"') + 1) == "../specs/lane.mtl"  # on a quote
+    assert features.import_at(line, 2) is None  # on the keyword
+    assert features.import_at(line, line.index("#") + 1) is None
+    assert features.import_at("param x = 1", 3) is None
+
+
+def test_hover_on_an_observable_reads_the_registry():
+    line = TEXT.split("\n").index("  d = ego.lane_offset + road.heading + ego.wings") + 1
+    text = TEXT.split("\n")[line - 1]
+    on_member = features.member_hover(ANALYSIS, INDEX, line, text.index("offset") + 1, NAMES)
+    assert "ego.lane_offset" in on_member.contents.value
+    assert "[m] signed distance" in on_member.contents.value
+    assert on_member.range == INDEX.range(span(TEXT, SCN, "ego.lane_offset"))
+    road = features.member_hover(ANALYSIS, INDEX, line, text.index("road") + 1, NAMES)
+    assert "[rad]" in road.contents.value
+    assert features.member_hover(ANALYSIS, INDEX, line, text.index("wings") + 1, NAMES) is None
+    assert features.member_hover(ANALYSIS, INDEX, line, 3, NAMES) is None  # on `d`

@@ -125,3 +125,14 @@ def test_scn_case_study_is_coloured():
     assert seen["E"] == "support.function.error-model.cegis"
     assert seen["lane_offset"] == "variable.other.member.cegis"
     assert seen["Car"] == "entity.name.type.agent.cegis"
+
+
+@pytest.mark.parametrize(
+    ("language", "scope"), [("scn", "source.cegis.scn"), ("mtl", "source.cegis.mtl")]
+)
+def test_every_reserved_word_is_coloured(language, scope):
+    from cegis.lang import KEYWORDS
+
+    for word in KEYWORDS[language]:
+        seen = tokens(scope, f"  {word}  ")
+        assert seen.get(word, "").startswith(("keyword.", "constant.language.")), word

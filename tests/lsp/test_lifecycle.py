@@ -5,6 +5,10 @@ import subprocess
 import sys
 
 import pytest
+from cegis.lang.lsp import server
+
+from cegis.cli import main
+from cegis.commands import lsp as command
 
 SERVER = [sys.executable, "-m", "cegis", "lsp"]
 
@@ -36,9 +40,10 @@ SHUTDOWN = {"jsonrpc": "2.0", "id": 99, "method": "shutdown"}
 EXIT = {"jsonrpc": "2.0", "method": "exit"}
 
 
-def run(*frames: bytes) -> tuple[int, list[dict], str]:
+def run(*frames: bytes, args: tuple[str, ...] = ()) -> tuple[int, list[dict], str]:
     """Send the frames to a fresh server; its exit code, messages and stderr."""
-    done = subprocess.run(SERVER, input=b"".join(frames), capture_output=True, timeout=60)
+    command = [*SERVER, *args]
+    done = subprocess.run(command, input=b"".join(frames), capture_output=True, timeout=60)
     return done.returncode, messages(done.stdout), done.stderr.decode("utf-8", "replace")
 
 
@@ -62,6 +67,7 @@ def test_end_of_input_ends_the_server():
 
 
 def open_raw(uri: str, text: bytes) -> bytes:
+    """A didOpen message whose text is the given bytes (already escaped for a JSON string)."""
     head = json.dumps(
         {
             "jsonrpc": "2.0",
@@ -94,3 +100,54 @@ def test_malformed_messages_do_not_stop_the_server(garbage):
     code, replies, _ = run(frame(INITIALIZE), frame(body=garbage), frame(SHUTDOWN), frame(EXIT))
     assert code == 0
     assert any(m.get("id") == 99 for m in replies)
+
+
+def test_the_command_default_is_the_servers_limit():
+    assert command.MAX_CHARS == server.MAX_CHARS
+
+
+def test_a_bad_limit_is_a_one_line_error(capsys):
+    assert main(["lsp", "--max-chars", "0"]) == 2
+    assert capsys.readouterr().err.strip() == "cegis lsp: --max-chars must be positive, not 0"
+
+
+def test_a_lower_limit_applies_to_the_documents():
+    uri = "file:///nowhere/small.mtl"
+    code, replies, _ = run(
+        frame(INITIALIZE),
+        open_raw(uri, b"signal d : m\\nspec s = always (d >= 0 m)\\n"),
+        frame(SHUTDOWN),
+        frame(EXIT),
+        args=("--max-chars", "10"),
+    )
+    [published] = [m for m in replies if m.get("method") == "textDocument/publishDiagnostics"]
+    [warning] = published["params"]["diagnostics"]
+    assert warning["code"] == "LSP001" and "10 characters" in warning["message"]
+
+
+NOISY = """
+import os
+from cegis.lang.lsp import server
+
+real_build = server.build
+
+
+def build(max_chars):
+    print("a plugin talking")
+    os.write(1, b"a C library talking")
+    return real_build(max_chars)
+
+
+server.build = build
+raise SystemExit(server.serve())
+"""
+
+
+def test_stray_writes_to_stdout_go_to_stderr():
+    frames = b"".join((frame(INITIALIZE), frame(SHUTDOWN), frame(EXIT)))
+    done = subprocess.run(
+        [sys.executable, "-c", NOISY], input=frames, capture_output=True, timeout=60
+    )
+    assert done.returncode == 0
+    assert [m.get("id") for m in messages(done.stdout)] == [1, 99]
+    assert b"a plugin talking" in done.stderr and b"a C library talking" in done.stderr

@@ -1,7 +1,7 @@
 """`cegis lsp` driven by pytest-lsp as a real client over stdio, on the case studies.
 
-One server process serves the module (each test opens its own documents); the lifecycle tests at
-the end start their own.
+One server process serves the module and each test opens its own documents (the copy of the case
+study is opened once). Starting, stopping and raw bytes are in test_lifecycle.py.
 """
 
 import asyncio
@@ -120,21 +120,44 @@ async def test_the_case_study_opens_without_errors(client: LanguageClient, opene
     assert errors(client.diagnostics[mtl.as_uri()]) == []
 
 
+async def test_diagnostics_are_those_of_cegis_lint(client, tmp_path):
+    from cegis.lang import lint_paths
+
+    text = LANE_SCN.read_text(encoding="utf-8").replace('"../specs/lane.mtl"', f'"{LANE_MTL}"')
+    text = text.replace("Range(15, 25) km/h", "Range(15, 25) km/s^2")  # wrong dimension
+    text = text.replace("clip(p1 * theta_hat", "clip(p1 * thetta_hat")  # misspelt name
+    text = text.replace("require bounded, settles    ", "require bounded, setles  ")
+    path = tmp_path / "faulty.scn"
+    path.write_text(text, encoding="utf-8")
+    expected = [
+        (d.line - 1, d.column - 1, d.code, d.message + (f" (hint: {d.hint})" if d.hint else ""))
+        for d in lint_paths([path])
+    ]
+    found = await open_document(client, path)
+    assert [(d.range.start.line, d.range.start.character, d.code, d.message) for d in found] == (
+        expected
+    )
+    assert {"E201", "E220", "E302"} <= {d.code for d in found}
+
+
 async def test_a_broken_file_gets_located_errors_and_still_answers(client, tmp_path):
     path = tmp_path / "broken.scn"
     text = 'scenario broken\nimport "nowhere.mtl"\nparam d0 = Range(-0.4, 0.4 m\nparam = \n'
     found = errors(await open_document(client, path, text))
-    assert found, "a half-typed scenario must get errors"
-    assert all(0 <= d.range.start.line <= 3 for d in found)
-    assert any(d.range.start.line == 1 for d in found)  # the import that cannot be read
+    assert [(d.range.start.line, d.code) for d in found] == [(1, "E207"), (2, "E103"), (3, "E101")]
+    assert found[1].range.start == where(text, "(")  # the bracket that is never closed
     symbols = await client.text_document_document_symbol_async(
         types.DocumentSymbolParams(text_document=doc(path))
     )
-    assert isinstance(symbols, list)
+    assert [s.name for s in symbols] == ["broken"]  # what could be read is still outlined
     hover = await client.text_document_hover_async(
-        types.HoverParams(text_document=doc(path), position=where(text, "Range"))
+        types.HoverParams(text_document=doc(path), position=where(text, "broken", offset=2))
     )
-    assert hover is None or hover.contents
+    assert "scenario broken" in hover.contents.value
+    items = await client.text_document_completion_async(
+        types.CompletionParams(text_document=doc(path), position=where(text, "param = ", offset=6))
+    )
+    assert "param" in {item.label for item in items}
 
 
 async def test_change_updates_and_clears_diagnostics(client, tmp_path):
@@ -161,6 +184,7 @@ async def test_hover_shows_range_and_unit_signal_unit_and_formula(client, opened
     text = scn.read_text(encoding="utf-8")
     assert "Range(-0.4, 0.4) m" in await hover_text(client, scn, text, "d0", 1)  # a use
     assert "km/h" in await hover_text(client, scn, text, "v0 ")
+    assert "[m] signed distance" in await hover_text(client, scn, text, "ego.lane_offset", offset=6)
     spec = await hover_text(client, scn, text, "bounded")  # required spec, from lane.mtl
     assert "always" in spec and "abs(d)" in spec
     mtl_text = mtl.read_text(encoding="utf-8")
@@ -183,6 +207,16 @@ async def test_completion_offers_keywords_and_names_in_scope(client, opened):
         )
     )
     assert {item.label for item in after_require} == {"bounded", "settles"}
+    observables = await client.text_document_completion_async(
+        types.CompletionParams(
+            text_document=doc(scn),
+            position=where(text, "ego.lane_offset", offset=4),
+            context=types.CompletionContext(
+                trigger_kind=types.CompletionTriggerKind.TriggerCharacter, trigger_character="."
+            ),
+        )
+    )
+    assert {"lane_offset", "heading", "speed"} <= {item.label for item in observables}
 
 
 async def test_definition_of_a_spec_jumps_into_the_mtl(client, opened):
@@ -194,6 +228,15 @@ async def test_definition_of_a_spec_jumps_into_the_mtl(client, opened):
     assert location.uri == mtl.as_uri()
     mtl_text = mtl.read_text(encoding="utf-8")
     assert location.range.start == where(mtl_text, "settles")
+
+
+async def test_definition_of_an_import_opens_the_file(client, opened):
+    scn, mtl = opened
+    text = scn.read_text(encoding="utf-8")
+    [location] = await client.text_document_definition_async(
+        types.DefinitionParams(text_document=doc(scn), position=where(text, "lane.mtl"))
+    )
+    assert location.uri == mtl.as_uri() and location.range.start.line == 0
 
 
 async def test_definition_of_a_signal_and_a_param(client, opened):
@@ -216,9 +259,11 @@ async def test_document_symbols_outline_the_scenario(client, opened):
         types.DocumentSymbolParams(text_document=doc(scn))
     )
     names = [s.name for s in symbols]
-    for name in ("lane_keeping", "d0", "theta0", "v0", "ego", "lane_feedback", "p1", "d_hat"):
+    for name in ("lane_keeping", "d0", "theta0", "v0", "ego", "d_hat", "lane_feedback", "d"):
         assert name in names
     assert names.index("d0") < names.index("ego") < names.index("lane_feedback")
+    controller = symbols[names.index("lane_feedback")]
+    assert [s.name for s in controller.children] == ["p1", "p2", "steer"]
 
 
 async def test_unsaved_mtl_edits_reach_the_scenario(client, tmp_path):
@@ -248,6 +293,13 @@ async def test_astral_characters_count_as_two_utf16_units(client, tmp_path):
     assert diagnostic.range.start == where(text, "😀", 2)
 
 
+async def test_an_imported_file_that_is_not_utf8_is_reported_at_the_import(client, tmp_path):
+    (tmp_path / "latin1.mtl").write_bytes("signal café : m\n".encode("latin-1"))
+    text = 'scenario s\nimport "latin1.mtl"\n'
+    found = errors(await open_document(client, tmp_path / "s.scn", text))
+    assert [(d.range.start.line, d.code) for d in found if d.code == "E207"] == [(1, "E207")]
+
+
 async def test_requests_about_unknown_documents_get_empty_answers(client, tmp_path):
     unknown = types.TextDocumentIdentifier(uri=(tmp_path / "never-opened.scn").as_uri())
     at = types.Position(line=0, character=0)
@@ -264,15 +316,16 @@ async def test_positions_past_the_end_and_odd_text_never_fail(client, tmp_path):
     text = "scenario x\nparam \ud800 = Range(0, 1)\n\x00\x1b[31m\n" + "(" * 2000 + "\n"
     found = await open_document(client, path, text)
     assert errors(found)
-    far = types.Position(line=10_000, character=10_000)
-    await client.text_document_hover_async(types.HoverParams(doc(path), far))
-    await client.text_document_completion_async(types.CompletionParams(doc(path), far))
-    await client.text_document_definition_async(types.DefinitionParams(doc(path), far))
+    far = types.Position(line=10_000, character=10_000)  # clamped to the end of the text
+    assert await client.text_document_hover_async(types.HoverParams(doc(path), far)) is None
+    assert await client.text_document_definition_async(types.DefinitionParams(doc(path), far)) == []
+    items = await client.text_document_completion_async(types.CompletionParams(doc(path), far))
+    assert "scenario" in {item.label for item in items}
 
 
 async def test_a_huge_document_gets_one_warning(client, tmp_path):
     path = tmp_path / "huge.mtl"
-    text = "signal d : m\n" + "# padding padding padding padding padding padding padding\n" * 40_000
+    text = "signal d : m\n" + "# padding padding padding padding padding padding padding\n" * 6000
     [warning] = await open_document(client, path, text)
     assert warning.code == "LSP001" and warning.severity == types.DiagnosticSeverity.Warning
     hover = await client.text_document_hover_async(
@@ -281,6 +334,19 @@ async def test_a_huge_document_gets_one_warning(client, tmp_path):
     assert hover is None
 
 
-async def test_watched_mtl_files_are_registered(client):
+async def test_an_mtl_changed_on_disk_rechecks_the_scenarios_that_import_it(client, tmp_path):
     [registration] = client.registrations
     assert registration.method == types.WORKSPACE_DID_CHANGE_WATCHED_FILES
+    mtl = tmp_path / "disk.mtl"
+    mtl.write_text("signal d : m\nspec safe = always (d >= 0 m)\n", encoding="utf-8")
+    scn = tmp_path / "disk.scn"
+    text = 'scenario s\nimport "disk.mtl"\nrequire safe\n'
+    assert not [d for d in await open_document(client, scn, text) if d.code == "E220"]
+    mtl.write_text("signal d : m\nspec other = always (d >= 0 m)\n", encoding="utf-8")
+    client.workspace_did_change_watched_files(
+        types.DidChangeWatchedFilesParams(
+            changes=[types.FileEvent(uri=mtl.as_uri(), type=types.FileChangeType.Changed)]
+        )
+    )
+    found = await diagnostics_of(client, scn.as_uri(), lambda ds: any(d.code == "E220" for d in ds))
+    assert any("safe" in d.message for d in found)

@@ -23,7 +23,16 @@ from cegis.runtime.mtl.formula import (
     Since,
     Until,
 )
+from hypothesis import HealthCheck
 from hypothesis import strategies as st
+
+# Deterministic runs (fixed examples, no example database written into the tree).
+SETTINGS = {
+    "deadline": None,
+    "derandomize": True,
+    "database": None,
+    "suppress_health_check": list(HealthCheck),
+}
 
 FINITE = ("x", "y")  # finite signals: may be combined arithmetically
 INFINITE = "z"  # may hold +-inf: only compared with constants

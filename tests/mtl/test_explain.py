@@ -15,9 +15,9 @@ from cegis.runtime.mtl.formula import (
     to_text,
 )
 from cegis.runtime.mtl.monitor import robustness
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
-from mtl_strategies import formulas, traces
+from mtl_strategies import SETTINGS, formulas, traces
 
 D = Predicate(Call("abs", (Name("d"),)), "<=", Num(1.0))
 
@@ -51,9 +51,7 @@ def test_value_from_the_end_of_the_trace_says_so():
     assert "last sample" in why.cause.note
 
 
-@settings(
-    max_examples=100, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck)
-)
+@settings(max_examples=100, **SETTINGS)
 @given(st.data())
 def test_cause_is_a_predicate_sample_with_exactly_that_value(data):
     formula = data.draw(formulas(4, 1.0))
@@ -67,3 +65,10 @@ def test_cause_is_a_predicate_sample_with_exactly_that_value(data):
     else:
         assert math.isinf(why.robustness), to_text(formula)
     assert (why.first_violation is None) == (why.robustness >= 0)
+
+
+def test_missed_eventually_is_seen_at_its_deadline():
+    d = np.array([2.0, 3.0, 2.5, 4.0, 0.0, 0.0])
+    why = explain(Eventually(D, Interval(0, 0.3)), {"d": d}, dt=0.1)
+    assert not why.holds and why.first_violation == 3
+    assert (why.cause.predicate, why.cause.index) == (D, 0)

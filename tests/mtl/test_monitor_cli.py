@@ -4,10 +4,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from cegis.cli import main
 from cegis.lang import load_specs
 from cegis.runtime.mtl.monitor import robustness
+
+from cegis.cli import main
 
 LANE = str(Path(__file__).resolve().parents[2] / "specs" / "lane.mtl")
 
@@ -19,7 +19,10 @@ def write(tmp_path: Path, text: str, name: str = "trace.csv") -> str:
 
 
 def lane_csv(tmp_path: Path, d: np.ndarray, theta: np.ndarray, dt: float = 0.05) -> str:
-    rows = [f"{k * dt:.4f},{float(a)!r},{float(b)!r}" for k, (a, b) in enumerate(zip(d, theta, strict=True))]
+    rows = [
+        f"{k * dt:.4f},{float(a)!r},{float(b)!r}"
+        for k, (a, b) in enumerate(zip(d, theta, strict=True))
+    ]
     return write(tmp_path, "time,d,theta\n" + "\n".join(rows) + "\n")
 
 
@@ -43,7 +46,7 @@ def test_violated_spec_exits_1_with_when_and_why(tmp_path, capsys):
     lines = capsys.readouterr().out.splitlines()
     row = next(i for i, line in enumerate(lines) if line.startswith("settles"))
     assert "-0.2" in lines[row] and "VIOLATED" in lines[row]
-    assert "first violated at t = 0 s" in lines[row + 1]
+    assert "first violated at t = 4 s" in lines[row + 1]  # the deadline of eventually[0, 4 s]
     assert "set by abs(d) <= 0.3 at t = 2 s" in lines[row + 2]
 
 

@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 from cegis.runtime.mtl.formula import to_text
 from cegis.runtime.mtl.monitor import robustness
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
-from mtl_strategies import formulas, rtamt_expressible, rtamt_robustness, rtamt_text, traces
+from mtl_strategies import (
+    SETTINGS,
+    formulas,
+    rtamt_expressible,
+    rtamt_robustness,
+    rtamt_text,
+    traces,
+)
 
 logging.getLogger().setLevel(logging.ERROR)  # RTAMT warns about undeclared-variable lookups
 
@@ -26,16 +33,14 @@ def check_agreement(data) -> None:
     )
 
 
-@settings(
-    max_examples=150, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck)
-)
+@settings(max_examples=150, **SETTINGS)
 @given(st.data())
 def test_random_formulas_match_rtamt(data):
     check_agreement(data)
 
 
 @pytest.mark.slow
-@settings(max_examples=3000, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=3000, **SETTINGS)
 @given(st.data())
 def test_random_formulas_match_rtamt_many(data):
     check_agreement(data)

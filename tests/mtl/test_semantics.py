@@ -22,9 +22,9 @@ from cegis.runtime.mtl.formula import (
 from cegis.runtime.mtl.monitor import evaluate_specs, robustness
 from cegis.runtime.mtl.samples import interval_samples
 from cegis.runtime.trace import PerceptionTrace, Trace
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
-from mtl_strategies import formulas, reference_robustness, traces
+from mtl_strategies import SETTINGS, formulas, reference_robustness, traces
 
 from cegis.diagnostics import CegisError
 
@@ -103,7 +103,7 @@ def test_unbounded_window_with_a_start_offset():
     assert robustness(g, X).tolist() == reference_robustness(g, X, 1.0).tolist()
 
 
-@settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@settings(max_examples=80, **SETTINGS)
 @given(st.data())
 def test_matches_the_definitions_on_any_bounds(data):
     dt = data.draw(st.sampled_from((1.0, 0.1)))
@@ -143,3 +143,11 @@ def test_evaluate_specs_reads_every_trace_table():
     ]
     result = evaluate_specs(specs, trace)
     assert result == pytest.approx({"bounded": 0.1, "seen": math.inf, "steer": -0.05})
+
+
+def test_formula_text_is_parsed_in_the_mtl_syntax():
+    x = {"x": np.array([1.0, 2.0, -1.0, 3.0])}
+    text = robustness("always[0, 0.2 s] (x >= 0)", x, dt=0.1)
+    assert text.tolist() == robustness(Always(P, Interval(0, 0.2)), x, dt=0.1).tolist()
+    with pytest.raises(CegisError, match="never closed"):
+        robustness("always[0, 2](x >= ", x)

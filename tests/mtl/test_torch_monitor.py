@@ -25,9 +25,9 @@ from cegis.runtime.mtl.formula import (
     to_text,
 )
 from cegis.runtime.mtl.monitor import robustness
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
-from mtl_strategies import formulas, plateau_signal
+from mtl_strategies import SETTINGS, formulas, plateau_signal
 
 from cegis.diagnostics import CegisError
 
@@ -51,7 +51,7 @@ def batches(draw, max_len: int = 16):
     return out
 
 
-@settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@settings(max_examples=80, **SETTINGS)
 @given(st.data())
 def test_exact_mode_equals_numpy_per_trace(data):
     dt = data.draw(st.sampled_from((1.0, 0.1)))
@@ -64,7 +64,7 @@ def test_exact_mode_equals_numpy_per_trace(data):
         np.testing.assert_array_equal(ours[row], expected, err_msg=to_text(formula))
 
 
-@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@settings(max_examples=40, **SETTINGS)
 @given(st.data())
 def test_smooth_mode_tends_to_exact(data):
     formula = data.draw(formulas(3, 1.0))
@@ -85,7 +85,24 @@ def _signals(batch: int, n: int, seed: int) -> dict[str, torch.Tensor]:
     }
 
 
-def test_smooth_gradient_matches_finite_differences():
+@pytest.fixture(params=["doubling", "blocks"])
+def smooth_windows(request, monkeypatch):
+    """Run a test with both smooth window algorithms (short windows use doubling by default)."""
+    if request.param == "blocks":
+        monkeypatch.setattr(torch_monitor, "_DOUBLING_UP_TO", 1)
+    return request.param
+
+
+def test_smooth_window_algorithms_agree(monkeypatch):
+    s = _signals(3, 300, 4)
+    f = And(Eventually(X, Interval(2, 150)), Always(Or(X, Y)))
+    doubling = torch_monitor.robustness(f, s, 1.0, temperature=0.2)
+    monkeypatch.setattr(torch_monitor, "_DOUBLING_UP_TO", 1)
+    blocks = torch_monitor.robustness(f, s, 1.0, temperature=0.2)
+    torch.testing.assert_close(doubling, blocks, rtol=0, atol=1e-9)
+
+
+def test_smooth_gradient_matches_finite_differences(smooth_windows):
     s = _signals(2, 12, 0)
 
     def rho(x, y):
@@ -105,7 +122,7 @@ def test_exact_gradient_matches_finite_differences_away_from_ties():
     assert torch.autograd.gradcheck(rho, (s["x"], s["y"]), eps=1e-7, atol=1e-5)
 
 
-def test_smooth_gradient_is_dense_where_exact_is_sparse():
+def test_smooth_gradient_is_dense_where_exact_is_sparse(smooth_windows):
     x = _signals(1, 20, 2)["x"]
     f = Always(X, Interval(0, 10))
     (exact_grad,) = torch.autograd.grad(torch_monitor.robustness(f, {"x": x})[0, 0], x)
@@ -118,7 +135,7 @@ def test_smooth_gradient_is_dense_where_exact_is_sparse():
 
 
 @pytest.mark.parametrize("temperature", [None, 0.1])
-def test_gradients_stay_finite_with_infinities(temperature):
+def test_gradients_stay_finite_with_infinities(temperature, smooth_windows):
     x = torch.tensor(
         [[0.5, math.inf, -1.0, 2.0, -math.inf, 0.3]], dtype=torch.float64, requires_grad=True
     )

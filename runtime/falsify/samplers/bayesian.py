@@ -12,11 +12,13 @@ from scipy.stats import norm, qmc
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+from threadpoolctl import threadpool_limits
 
 
 class BayesianSampler(Sampler):
     """The first `initial` points come from a scrambled Halton sequence. Then a GP (Matern 5/2
-    with one length scale per feature, a noise term, normalised targets) is fitted on the
+    with one length scale per feature, a noise term, normalised targets; hyperparameters are
+    re-tuned, warm-started, whenever the data grew by the factor `retune`) is fitted on the
     observed robustness, with inputs in the unit cube and categorical parameters one-hot.
     `candidates` random points plus Gaussian perturbations of the best points so far are scored
     by the acquisition ("ei" or "lcb" with `kappa`); a batch is filled by the kriging believer
@@ -34,6 +36,7 @@ class BayesianSampler(Sampler):
         acquisition: str = "ei",
         kappa: float = 2.0,
         xi: float = 0.01,
+        retune: float = 1.25,
     ) -> None:
         super().__init__(space, seed)
         self.initial = initial
@@ -41,6 +44,7 @@ class BayesianSampler(Sampler):
         self.acquisition = acquisition
         self.kappa = kappa
         self.xi = xi
+        self.retune = retune
 
     def _start(self) -> None:
         if not hasattr(self, "points_"):
@@ -59,7 +63,9 @@ class BayesianSampler(Sampler):
             first = n
         chosen = [self.halton_.random(first)] if first else []
         if n - first:
-            chosen.append(self._optimise(n - first, valid))
+            # The matrices are tiny: BLAS threads only contend with the episodes' workers.
+            with threadpool_limits(limits=1):
+                chosen.append(self._optimise(n - first, valid))
         self.proposed_ += n
         return np.vstack(chosen)
 
@@ -75,15 +81,20 @@ class BayesianSampler(Sampler):
         encoding = self.encoding_
         x = encoding.features(self.points_[valid])
         y = self._targets(valid)
-        kernel = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
-            length_scale=np.full(x.shape[1], 0.3), length_scale_bounds=(1e-2, 1e2), nu=2.5
-        ) + WhiteKernel(1e-4, (1e-8, 1e-1))
-        gp = GaussianProcessRegressor(
-            kernel,
-            normalize_y=True,
-            n_restarts_optimizer=1,
-            random_state=int(self.rng_.integers(2**31)),
-        )
+        seed = int(self.rng_.integers(2**31))
+        if not hasattr(self, "gp_"):
+            kernel = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
+                length_scale=np.full(x.shape[1], 0.3), length_scale_bounds=(1e-2, 1e2), nu=2.5
+            ) + WhiteKernel(1e-4, (1e-8, 1e-1))
+            gp = GaussianProcessRegressor(
+                kernel, normalize_y=True, n_restarts_optimizer=2, random_state=seed
+            )
+            self.tuned_at_ = len(y)
+        elif len(y) >= self.retune * self.tuned_at_:  # warm start from the last fit
+            gp = GaussianProcessRegressor(self.gp_.kernel_, normalize_y=True, random_state=seed)
+            self.tuned_at_ = len(y)
+        else:  # keep the hyperparameters, condition on the new data
+            gp = GaussianProcessRegressor(self.gp_.kernel_, normalize_y=True, optimizer=None)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             gp.fit(x, y)

@@ -2,11 +2,12 @@
 box of the detected pixels -> distance to the cones from the box height; +inf when the network
 finds no cone (too far, too small, or simply missed).
 
-The distance is d_hat = a / h + b for a box h pixels tall, a and b fitted by least squares on
-the training frames' true boxes (pinhole geometry says d ~ focal * cone height / h minus the
-camera-to-bumper offset). The network decides which pixels are cones, so anything cone-coloured
-near the cones (an orange broken-down car) can stretch the box and shorten d_hat: errors that
-come from the images, as the paper's case study II shows.
+The distance comes from the box height h (rows) through h = a / (d + c) + e (pinhole geometry:
+a = focal length x cone height, c the camera's distance behind the bumper, e the rounding of a
+box to whole rows), fitted on the training frames' true boxes. The network decides which
+pixels are cones, so anything cone-coloured near the cones (an orange broken-down car) can
+stretch the box and shorten d_hat: errors that come from the images, as in the paper's case
+study II.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from cegis.runtime.sim.perception.base import CameraModule, Sensors
 from cegis.diagnostics import CegisError
 
 WEIGHTS = "cone_detector.pt"
-MIN_PIXELS = 2  # fewer detected pixels than this is no detection
+MIN_PIXELS = 3  # fewer detected pixels than this is no detection
+MIN_BOX_HEIGHT = 2  # px: a box one row tall has no size to measure a distance from
 
 
 @dataclass
@@ -33,7 +35,7 @@ class ConeModel:
     """A trained detector: the network, the box-to-distance fit, and how it was trained."""
 
     net: object  # ConeNet
-    distance: tuple[float, float]  # (a, b): d_hat = a / box height (px at the reference height) + b
+    distance: tuple[float, float, float]  # (a, c, e): box height h = a / (d + c) + e
     reference_height: int  # image height the fit was made at; box heights scale with it
     threshold: float = 0.5
     info: dict = field(default_factory=dict)
@@ -50,11 +52,15 @@ class ConeModel:
             return None
         rows = np.flatnonzero(mask.any(axis=1))
         cols = np.flatnonzero(mask.any(axis=0))
+        if rows[-1] - rows[0] + 1 < MIN_BOX_HEIGHT:
+            return None
         return int(rows[0]), int(cols[0]), int(rows[-1]), int(cols[-1])
 
     def distance_of(self, box_height: float, image_height: int) -> float:
-        a, b = self.distance
-        return max(a / (box_height * self.reference_height / image_height) + b, 0.0)
+        """The distance at which the cones would make a box `box_height` rows tall."""
+        a, c, e = self.distance
+        h = box_height * self.reference_height / image_height
+        return max(a / (h - e) - c, 0.0) if h > e else math.inf
 
     def save(self, path: Path) -> None:
         import torch

@@ -1,5 +1,5 @@
 """The cone detector's network: a small fully convolutional CNN scoring every pixel as cone or
-not (dilated 3x3 convolutions: a 31-pixel receptive field with about 2k weights, fast on CPU)."""
+not (dilated 3x3 convolutions: a 15-pixel receptive field, about 2.4k weights, ~3 ms a frame)."""
 
 from __future__ import annotations
 

@@ -14,10 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from cegis.runtime.sim import client
 from cegis.runtime.sim.camera import CameraSpec
-from cegis.runtime.sim.perception.cone_detector import MIN_PIXELS, ConeModel
+from cegis.runtime.sim.perception.cone_detector import MIN_BOX_HEIGHT, ConeModel
 from cegis.runtime.sim.vehicle import FRONT_OVERHANG, WHEELBASE
 from cegis.runtime.sim.world import AgentSetup
 from cegis.runtime.sim.worlds import ConeBlockade
+
+from cegis.diagnostics import CegisError
 
 FRAMES_PER_WORLD = 4
 DISTANCE = (2.0, 70.0)
@@ -77,23 +79,35 @@ def render_frames(
     return Frames(np.stack(images), np.stack(masks), np.asarray(distances))
 
 
-def fit_distance(frames: Frames) -> tuple[float, float]:
-    """Least squares d = a / h + b over the frames' true box heights h (px)."""
+def fit_distance(frames: Frames) -> tuple[float, float, float]:
+    """(a, c, e) of the box height model h = a / (d + c) + e from the frames' true boxes: a
+    pinhole camera sees a cone of height H at depth z as f H / z pixels, the camera sits c m
+    behind the bumper, and a box counted in whole rows is e rows taller on average. c is chosen
+    on a grid, a and e by least squares; boxes cut by the image border or shorter than
+    MIN_BOX_HEIGHT are left out."""
     heights, distances = [], []
     for mask, distance in zip(frames.masks, frames.distances, strict=True):
         rows = np.flatnonzero(mask.any(axis=1))
-        if mask.sum() >= MIN_PIXELS:
+        if rows.size and rows[-1] < mask.shape[0] - 1 and rows[-1] - rows[0] + 1 >= MIN_BOX_HEIGHT:
             heights.append(rows[-1] - rows[0] + 1)
             distances.append(distance)
-    design = np.stack([1.0 / np.asarray(heights, dtype=float), np.ones(len(heights))], axis=1)
-    (a, b), *_ = np.linalg.lstsq(design, np.asarray(distances), rcond=None)
-    return float(a), float(b)
+    if len(set(distances)) < 3:
+        raise CegisError("too few training frames show cones to fit the box-to-distance model")
+    h, d = np.asarray(heights, dtype=float), np.asarray(distances)
+    best = None
+    for c in np.linspace(0.0, 6.0, 61):
+        design = np.stack([1.0 / (d + c), np.ones_like(d)], axis=1)
+        (a, e), *_ = np.linalg.lstsq(design, h, rcond=None)
+        error = float(np.sum((design @ (a, e) - h) ** 2))
+        if best is None or error < best[0]:
+            best = (error, float(a), float(c), float(e))
+    return best[1], best[2], best[3]
 
 
 def train(
     seed: int = 0,
-    frames: int = 480,
-    epochs: int = 25,
+    frames: int = 400,
+    epochs: int = 20,
     camera: CameraSpec | None = None,
     channels: tuple[int, ...] | None = None,
     progress: Callable[[str, int, int], None] | None = None,

@@ -6,8 +6,10 @@ run left and right of the image centre, each projected onto the road plane throu
 camera (inverse perspective), a robust straight-line fit per side, and their common direction
 (the vanishing point on the horizon, the heading cue). d is nearly linear in (left offset,
 right offset, direction); the regression is a trimmed least-squares fit on rendered frames
-(`lane_calibration.calibrate`, recorded seed). Any resolution works (normalised coordinates). Near d = theta = 0 the error is centimetres; far out the nearest-run rule picks up the
-neighbour lane's line or loses a side and the estimate jumps: the failures a surrogate must learn.
+(`lane_calibration.calibrate`, recorded seed); any resolution works. Near d = theta = 0 the
+error is millimetres to centimetres; far out (large heading or offset) the boundary tracker
+loses a side or follows the neighbour lane's line and the estimate jumps by half or a whole
+lane width: the failures a surrogate must learn.
 """
 
 from __future__ import annotations
@@ -114,11 +116,13 @@ def _follow(points: list[tuple[float, float]], x: float, lateral: np.ndarray, si
 
 
 def _run_centres(row: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Centres (normalised u) of the runs of True in one mask row."""
+    """Centres (normalised u) of the runs of True in one mask row, leaving out runs cut by the
+    image border (their centre is not the stripe's)."""
     padded = np.concatenate(([False], row, [False])).astype(np.int8)
     edges = np.flatnonzero(np.diff(padded))
     starts, ends = edges[::2], edges[1::2] - 1
-    return (cols[starts] + cols[ends]) / 2
+    inside = (starts > 0) & (ends < row.size - 1)
+    return (cols[starts[inside]] + cols[ends[inside]]) / 2
 
 
 def _fit(points: list[tuple[float, float]]) -> Boundary | None:

@@ -179,9 +179,7 @@ def braking_scenario(options: dict | None = None) -> Scenario:
                 Dynamics("d", Binary("-", Num(0), _n("v"))),
                 Dynamics(
                     "v",
-                    IfElse(
-                        Compare(">", _n("v"), Num(0)), Binary("-", Num(0), _n("brake")), Num(0)
-                    ),
+                    IfElse(Compare(">", _n("v"), Num(0)), Binary("-", Num(0), _n("brake")), Num(0)),
                 ),
             ),
             perceive=(

@@ -1,0 +1,59 @@
+"""docs/language.md is tested against the grammars and tables so that it cannot drift."""
+
+import dataclasses
+import re
+from pathlib import Path
+
+import pytest
+from cegis.lang import KEYWORDS, analyze
+from cegis.lang.codes import CODES
+from cegis.lang.scn import DISTRIBUTIONS
+from cegis.lang.syntax import parse
+from cegis.lang.units import UNITS
+from cegis.runtime.expr import FUNCTIONS
+from cegis.runtime.registry import registry
+from cegis.runtime.scenario import FalsifySettings, SynthesizeSettings
+
+DOC = (Path(__file__).resolve().parents[2] / "docs" / "language.md").read_text()
+CODE_SPANS = set(re.findall(r"`([^`\n]+)`", DOC))
+WORDS = set(re.findall(r"[A-Za-z_][\w.]*", " ".join(CODE_SPANS)))
+BLOCKS = re.findall(r"```(scn|mtl)\n(.*?)```", DOC, re.S)
+
+
+@pytest.mark.parametrize("language", ["scn", "mtl"])
+def test_every_reserved_word_is_documented(language):
+    assert set(KEYWORDS[language]) - WORDS == set()
+
+
+def test_every_function_unit_distribution_and_setting_is_documented():
+    assert {f"{name}(" for name in FUNCTIONS} - {w + "(" for w in WORDS} == set()
+    assert set(UNITS) - WORDS == set()
+    assert set(DISTRIBUTIONS) - WORDS == set()
+    for cls in (FalsifySettings, SynthesizeSettings):
+        assert {f.name for f in dataclasses.fields(cls)} - WORDS == set()
+
+
+def test_every_registered_world_kind_and_module_is_documented():
+    entries = registry()
+    names = {*entries.worlds, *entries.agent_kinds, *entries.perception}
+    assert names - WORDS == set()
+
+
+def test_the_code_table_is_the_code_list():
+    table = dict(re.findall(r"^\| ([EWI]\d{3}) \| (.+) \|$", DOC, re.M))
+    assert set(table) == set(CODES)
+
+
+def test_there_are_examples_of_both_languages():
+    assert {language for language, _ in BLOCKS} == {"scn", "mtl"}
+    assert len(BLOCKS) >= 15
+
+
+@pytest.mark.parametrize(
+    "language,text", BLOCKS, ids=[f"{k}-{i}" for i, (k, _) in enumerate(BLOCKS)]
+)
+def test_every_example_parses(language, text):
+    assert parse(text, language, f"doc.{language}").diagnostics == []
+    if language == "mtl":  # complete files: they also check clean
+        errors = [d.format() for d in analyze(text, "doc.mtl").diagnostics]
+        assert errors == []

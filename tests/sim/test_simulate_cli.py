@@ -1,0 +1,110 @@
+"""`cegis simulate` and `cegis identify` on scenario files: JSON, exit codes, units, errors."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from cegis.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _short_lane(tmp_path: Path, extra: str = "") -> Path:
+    """scenarios/lane.scn cut to 1 s with a 64x48 camera (same world, detector, controller)."""
+    text = (ROOT / "scenarios" / "lane.scn").read_text()
+    text = text.replace('import "../specs/lane.mtl"', f'import "{ROOT / "specs" / "lane.mtl"}"')
+    text = text.replace("terminate after 4 s", "terminate after 1 s")
+    text = text.replace(
+        "perception lane_camera -> d_hat",
+        "perception lane_camera -> d_hat with width 64, with height 48",
+    )
+    path = tmp_path / "lane_short.scn"
+    path.write_text(text + extra)
+    return path
+
+
+def test_json_output_has_every_field_and_units_of_the_declaration(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    code = main(["simulate", str(path), "--param", "v0=18", "--controller", "p1=-1", "--json"])
+    out = capsys.readouterr().out
+    record = json.loads(out)
+    assert set(record) >= {
+        "scenario",
+        "params",
+        "controller",
+        "dt",
+        "robustness",
+        "signals",
+        "perception",
+    }
+    assert record["params"] == {"d0": 0.0, "theta0": 0.0, "v0": pytest.approx(18.0)}
+    assert record["controller"] == {"p1": -1.0, "p2": -0.8}
+    assert record["dt"] == 0.05
+    assert set(record["robustness"]) == {"bounded", "settles"}
+    assert record["signals"]["v"][0] == pytest.approx(18 / 3.6, rel=1e-3)
+    assert len(record["signals"]["d"]) == 21
+    d_hat = record["perception"]["d_hat"]
+    assert d_hat["truth"] == "d" and len(d_hat["values"]) == 21 == len(d_hat["true_values"])
+    holds = all(value is None or value >= 0 for value in record["robustness"].values())
+    assert code == (0 if holds else 1)
+
+
+def test_a_violation_exits_1(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    # Steering away from the centre (p2 = 0, p1 = 0 leaves the initial heading): the car leaves
+    # the lane within the second.
+    code = main(
+        [
+            "simulate",
+            str(path),
+            "--param",
+            "theta0=0.25",
+            "--param",
+            "d0=0.4",
+            "--controller",
+            "p1=0,p2=0",
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "VIOLATED" in out
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--param", "d0=0.5"], "parameter d0: 0.5 m is outside [-0.4 m, 0.4 m]"),
+        (["--param", "wind=3"], "unknown parameter 'wind'"),
+        (["--param", "v0"], "expected NAME=VALUE"),
+        (["--param", "v0=fast"], "'fast' is not a number"),
+        (["--controller", "p1=1"], "--controller p1=1: outside [-6, 0]"),
+        (["--controller", "p9=1"], "has no parameter 'p9'"),
+    ],
+)
+def test_bad_values_are_one_line_errors_with_exit_2(tmp_path, capsys, args, message):
+    path = _short_lane(tmp_path)
+    assert main(["simulate", str(path), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_gif_records_the_camera(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    gif = tmp_path / "view.gif"
+    main(["simulate", str(path), "--gif", str(gif)])
+    from PIL import Image
+
+    with Image.open(gif) as image:
+        assert image.size == (128, 96) and image.n_frames == 21
+
+
+def test_identify_reports_each_state_and_checks_declared_bounds(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    assert main(["identify", str(path), "--episodes", "2", "--json"]) == 1  # nothing declared
+    record = json.loads(capsys.readouterr().out)
+    assert record["transitions"] == 40
+    assert set(record["states"]) == {"d", "theta", "v"}
+    for state in record["states"].values():
+        low, high = state["needed_disturbance"]
+        assert low <= 0 <= high and state["max_error"] >= state["p99_error"] >= 0
