@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import multiprocessing as mp
+import os
 import statistics
 import time
 from pathlib import Path
@@ -72,7 +73,10 @@ def _worker(args: tuple[str, int, int]) -> int:
 
 
 def throughput(name: str, per_process: int, processes: int) -> float:
-    """Wall-clock episodes per minute with `processes` spawn-started workers."""
+    """Wall-clock episodes per minute with `processes` spawn-started workers (one BLAS thread
+    each, as the falsifier's workers run)."""
+    for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[variable] = "1"
     context = mp.get_context("spawn")
     with context.Pool(processes) as pool:
         pool.map(_worker, [(name, 1, 99)] * processes)  # start-up and warm-up, not timed
@@ -89,7 +93,8 @@ def lane_table() -> str:
     headings = [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
     grid = error_grid(offsets, headings)
     lines = ["theta\\d  " + " ".join(f"{d:6.2f}" for d in offsets)]
-    lines += [f"{t:6.2f}   " + " ".join(f"{e:6.2f}" for e in row) for t, row in zip(headings, grid)]
+    for theta, row in zip(headings, grid, strict=True):
+        lines.append(f"{theta:6.2f}   " + " ".join(f"{e:6.2f}" for e in row))
     return "\n".join(lines)
 
 

@@ -7,8 +7,13 @@ one). The peers run in their own virtual environments (bash bench/peers/setup.sh
 subprocesses that speak JSON lines (bench/peers/protocol.py); a peer whose environment is
 missing is left out with a note.
 
-    python bench/falsify.py                      # everything (about 20 minutes on 2 cores)
+    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~4 min)
+    python bench/falsify.py --problems lane,braking  # the closed loops (~19 min, loaded machine)
     python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
+
+Our campaigns run in batches (--batch, default 4) and stop after the batch holding the first
+counterexample; "simulations to the first counterexample" is its index + 1, as for the peers,
+which propose one sample at a time (a batch can only delay an adaptive sampler's first find).
 
 Closed-loop problems (lane, braking) run the scenarios at a 64x48 camera, with fewer seeds and
 a smaller budget (an episode costs about a second): pass them with --problems lane,braking.
@@ -157,12 +162,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch", type=int, default=4, help="our campaigns' batch size")
     parser.add_argument("--loop-seeds", type=int, default=5, help="seeds for lane and braking")
     parser.add_argument("--loop-budget", type=int, default=40, help="budget for lane, braking")
+    parser.add_argument("--tools", default="cegis,verifai,staliro", help="which tools to run")
     parser.add_argument("--json", type=Path, help="also write the raw results here")
     args = parser.parse_args(argv)
 
     problems = args.problems.split(",")
+    tools = args.tools.split(",")
     peers = {}
-    for name in PEERS:
+    for name in (p for p in PEERS if p in tools):
         if (VENVS / name / "bin" / "python").exists():
             peers[name] = Peer(name)
         else:
@@ -173,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
         for problem_name in problems:
             problem = make_problem(problem_name)
             objective = objective_of(problem)
-            entries = [("cegis", s) for s in OURS]
+            entries = [("cegis", s) for s in OURS] if "cegis" in tools else []
             entries += [(peer, s) for peer in peers for s in PEERS[peer]]
             loop = problem_name in CLOSED_LOOPS
             if loop:

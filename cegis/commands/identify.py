@@ -1,6 +1,7 @@
 """`cegis identify SCENARIO`: how far the surrogate dynamics are from the simulator.
 
-Samples simulator episodes (random parameters and controller gains, from --seed), maps them
+Samples simulator episodes (random parameters and controller gains, from --seed; --gains
+initial keeps the template's initial gains), maps them
 through alpha, and prints per state the one-step mismatch against the surrogate dynamics (max
 and 99th percentile) and the disturbance interval `x' = rhs + [low, high]` the surrogate needs.
 Exit 0 when every state's declared disturbance covers the samples, 1 when one does not.
@@ -19,6 +20,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="a .scn file")
     parser.add_argument("--episodes", type=int, default=20, help="episodes to sample (20)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sampled episodes (0)")
+    parser.add_argument(
+        "--gains",
+        choices=("random", "initial"),
+        default="random",
+        help="controller parameters of the episodes: uniform in their bounds (default) or the "
+        "template's initial values",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -30,7 +38,9 @@ def run(args: argparse.Namespace) -> int:
         raise CegisError(f"--episodes must be at least 1, not {args.episodes}")
     scenario = load(args.scenario)
     progress = None if args.json else _progress
-    result = identify(scenario, args.episodes, args.seed, progress=progress)
+    result = identify(
+        scenario, args.episodes, args.seed, progress=progress, random_gains=args.gains == "random"
+    )
     if args.json:
         sys.stdout.write(json.dumps({"scenario": scenario.name, **result.to_json()}) + "\n")
     else:
@@ -42,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {'state':<8} {'max err':>10} {'p99 err':>10}   needed disturbance     declared")
         for s in result.states:
             unit = units.get(s.state, "")
-            rate = f"{unit}/s" if unit else "1/s"
+            rate = f"{unit}/s" if unit else "(unit)/s"
             declared = f"[{s.declared[0]:.4g}, {s.declared[1]:.4g}]" if s.declared else "none"
             verdict = "ok" if s.holds else f"{s.outside} outside"
             print(

@@ -34,6 +34,12 @@ def run(args: argparse.Namespace) -> int:
     if args.epochs < 1:
         raise CegisError(f"--epochs must be at least 1, not {args.epochs}")
     weights = Path(__file__).resolve().parents[2] / "runtime" / "sim" / "weights"
+    default = weights / (
+        "cone_detector.pt" if args.module == "cone_detector" else "lane_camera.json"
+    )
+    out = Path(args.out) if args.out else default
+    if not out.parent.is_dir():
+        raise CegisError(f"--out: no directory {out.parent}")
     if args.module == "cone_detector":
         import torch
 
@@ -41,8 +47,6 @@ def run(args: argparse.Namespace) -> int:
 
         torch.set_num_threads(max(1, args.threads))
         model = train(args.seed, args.frames, args.epochs, progress=_progress)
-        out = Path(args.out) if args.out else weights / "cone_detector.pt"
-        _writable(out)
         model.save(out)
         a, c, e = model.distance
         print(
@@ -55,19 +59,12 @@ def run(args: argparse.Namespace) -> int:
         calibration = calibrate(
             args.seed, args.frames, progress=lambda i, n: _progress("render", i, n)
         )
-        out = Path(args.out) if args.out else weights / "lane_camera.json"
-        _writable(out)
         out.write_text(json.dumps(calibration.to_json(), indent=1) + "\n")
         rms = calibration.info["inlier_rms_m"]
         print(
             f"wrote {out}: inlier RMS error " + ", ".join(f"{k} {v:.3g} m" for k, v in rms.items())
         )
     return 0
-
-
-def _writable(path: Path) -> None:
-    if not path.parent.is_dir():
-        raise CegisError(f"--out: no directory {path.parent}")
 
 
 def _progress(phase: str, done: int, total: int) -> None:

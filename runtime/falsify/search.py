@@ -1,9 +1,10 @@
 """Searching several specs at once: one active sampler per spec, taking turns batch by batch.
 
 The paper runs its optimiser per safety property; here batch b is proposed by the sampler of
-spec b mod K, which then observes that spec's robustness (and only its own batches). A
-non-adaptive sampler gains nothing from turns, so one instance serves every spec. A sample that
-violates any spec is a counterexample, whoever proposed it.
+spec b mod K, and every sampler then observes the batch with its own spec's robustness (the
+simulations are shared, the objectives are not). A non-adaptive sampler gains nothing from
+turns, so one instance serves every spec. A sample that violates any spec is a
+counterexample, whoever proposed it.
 """
 
 from __future__ import annotations
@@ -54,13 +55,12 @@ class PerSpecSearch:
         """Feed the last batch back: `robustness` per sample by spec, None for a failed one."""
         if self._turn is None:
             raise RuntimeError("observe called before propose")
-        sampler = self.samplers[self._turn]
         if len(self.samplers) == 1:
-            values = [_worst(r, self.specs) for r in robustness]
+            self.samplers[0].observe(assignments, [_worst(r, self.specs) for r in robustness])
         else:
-            spec = self.specs[self._turn]
-            values = [math.nan if r is None else r.get(spec, math.nan) for r in robustness]
-        sampler.observe(assignments, values)
+            for spec, sampler in zip(self.specs, self.samplers, strict=True):
+                values = [math.nan if r is None else r.get(spec, math.nan) for r in robustness]
+                sampler.observe(assignments, values)
         self._turn = None
 
 

@@ -76,7 +76,6 @@ def render(cid: int, camera: CameraSpec, pose: Pose) -> Frame:
         projection,
         shadow=0,
         renderer=p.ER_TINY_RENDERER,
-        flags=p.ER_NO_SEGMENTATION_MASK * 0,
         physicsClientId=cid,
     )
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(camera.height, camera.width, 4)[:, :, :3]

@@ -69,13 +69,17 @@ def sample_traces(
     seed: int,
     options: EpisodeOptions | None = None,
     progress: Callable[[int, int], None] | None = None,
+    random_gains: bool = True,
 ) -> list[Trace]:
-    """`episodes` simulator traces with random parameters and controller gains."""
+    """`episodes` simulator traces with random parameters and controller gains (uniform in
+    their bounds, or the template's initial values)."""
     rng = np.random.default_rng(seed)
     traces = []
     for i in range(episodes):
         params = sample_params(scenario.params, rng)
         gains = {p.name: float(rng.uniform(p.low, p.high)) for p in scenario.controller.params}
+        if not random_gains:
+            gains = scenario.controller.initial()
         traces.append(run_episode(scenario, params, gains, options))
         if progress:
             progress(i + 1, episodes)
@@ -134,9 +138,10 @@ def identify(
     seed: int = 0,
     options: EpisodeOptions | None = None,
     progress: Callable[[int, int], None] | None = None,
+    random_gains: bool = True,
 ) -> Identification:
     """Sample the simulator and measure the surrogate dynamics' one-step mismatch."""
-    traces = sample_traces(scenario, episodes, seed, options, progress)
+    traces = sample_traces(scenario, episodes, seed, options, progress, random_gains)
     return summarize(scenario, traces, seed)
 
 

@@ -92,6 +92,7 @@ class Car:
         if rgba is not None:
             paint(cid, self.body, rgba)
         self.initial_speed = speed
+        self._yaw = pose.yaw
         self.reference_speed = 0.0
         self.steer_command = 0.0
         self.brake_command = 0.0
@@ -186,9 +187,13 @@ class Car:
         )
 
     def pose(self) -> Pose:
+        """The pose now; the yaw is continuous (not wrapped to [-pi, pi]) so that a car that
+        turns round reads 3.3 rad, not -2.98."""
         p = pybullet()
         position, orientation = p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
         yaw = p.getEulerFromQuaternion(orientation)[2]
+        yaw += 2 * math.pi * round((self._yaw - yaw) / (2 * math.pi))
+        self._yaw = yaw
         return Pose(position[0], position[1], yaw)
 
     def speed(self) -> float:

@@ -136,6 +136,9 @@ class ConeBlockade(StraightRoad):
     it rear-ended, while braking too late hits the cones (the point of case study II).
     """
 
+    # Straight-line driving and braking are as accurate at 1/120 s as at 1/240 s (the one-step
+    # mismatch `cegis identify` measures is the same) and cost half; cornering is not.
+    physics_dt = 1.0 / 120.0
     FOLLOWER_STOP = LENGTH + 4.0  # m
     FOLLOWER_DECEL = 4.0  # m/s^2
     CONES = 6

@@ -89,3 +89,51 @@ def test_bad_input_is_one_line_and_exit_2(scenario, tmp_path, capsys, args, mess
 def test_a_missing_scenario_is_exit_2(tmp_path, capsys):
     assert main(["falsify", str(tmp_path / "nope.scn"), "--out", str(tmp_path / "o")]) == 2
     assert "no such scenario file" in capsys.readouterr().err
+
+
+def _stored(path):
+    from cegis.runtime.falsify.store import Store
+
+    if not path.exists():
+        return []
+    try:
+        with Store(path) as store:
+            return [(s.index, s.params, s.robustness, s.status) for s in store.samples()]
+    except Exception:  # being created right now
+        return []
+
+
+def test_cli_campaign_killed_with_sigkill_resumes_to_the_uninterrupted_result(scenario, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = ["--sampler", "annealing", "--budget", "12", "--batch", "3", "--seed", "5"]
+    args += ["--workers", "2", "--camera", "32x24", "--controller", "p1=-2,p2=-1"]
+    killed = tmp_path / "killed"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "cegis", "falsify", str(scenario), "--out", str(killed), *args],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 300
+    try:
+        while child.poll() is None and time.monotonic() < deadline:
+            if len(_stored(killed / "store.sqlite")) >= 4:
+                break
+            time.sleep(0.05)
+    finally:
+        os.killpg(child.pid, signal.SIGKILL)
+        child.wait()
+    assert 4 <= len(_stored(killed / "store.sqlite")) < 12
+    assert main(["falsify", str(scenario), "--out", str(killed), "--resume", *args]) in (0, 1)
+    fresh = tmp_path / "fresh"
+    assert main(["falsify", str(scenario), "--out", str(fresh), *args]) in (0, 1)
+    assert _stored(killed / "store.sqlite") == _stored(fresh / "store.sqlite")
+    summary = json.loads((killed / "falsification.json").read_text())
+    reference = json.loads((fresh / "falsification.json").read_text())
+    for key in ("simulations", "counterexamples", "min_robustness", "counterexample_samples"):
+        assert summary[key] == reference[key]

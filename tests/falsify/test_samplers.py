@@ -113,13 +113,15 @@ def test_a_user_sampler_registers_without_touching_the_campaign():
         register_sampler("bad", object)
 
 
-def test_per_spec_search_takes_turns_and_feeds_each_sampler_its_spec():
+def test_per_spec_search_takes_turns_and_shares_every_batch_by_spec():
     search = PerSpecSearch("annealing", SPACE, ["s1", "s2"], seed=0)
     assert len(search.samplers) == 2
+    first, second = search.samplers
     for _ in range(4):
         batch = search.propose(3)
         search.observe(batch, [{"s1": 1.0, "s2": -1.0} for _ in batch])
-    first, second = search.samplers
+    assert search.batches_ == 4
+    assert first.seen_.tolist() == [1.0] * 12 and second.seen_.tolist() == [-1.0] * 12
     assert first.current_value_ == 1.0 and second.current_value_ == -1.0
     assert len(PerSpecSearch("halton", SPACE, ["s1", "s2"], seed=0).samplers) == 1
 

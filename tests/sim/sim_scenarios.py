@@ -192,3 +192,12 @@ def braking_scenario(options: dict | None = None) -> Scenario:
         observe={"d_car": _n("follower.gap")},
         signal_units={"d": "m", "d_car": "m"},
     )
+
+
+def short_lane_trace(params: dict):
+    """A 1 s lane episode with a 64x48 camera (module-level: spawn workers import it)."""
+    from cegis.runtime.sim.episode import EpisodeOptions, run_episode
+
+    scenario = lane_scenario()
+    options = EpisodeOptions(camera_size=(64, 48), horizon=1.0)
+    return run_episode(scenario, scenario.params.complete(params), {}, options)

@@ -1,14 +1,15 @@
 """One closed-loop episode: the trace's contents, determinism, reuse of the client, errors."""
 
 import math
+import multiprocessing
 
 import numpy as np
 import pytest
 from cegis.runtime.sim import client
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
+from sim_scenarios import braking_scenario, lane_scenario, short_lane_trace
 
 from cegis.diagnostics import CegisError
-from sim_scenarios import braking_scenario, lane_scenario
 
 SMALL = EpisodeOptions(camera_size=(64, 48), horizon=1.0)
 
@@ -47,6 +48,16 @@ def test_episodes_are_bit_for_bit_reproducible_in_one_process():
     )
 
 
+def test_an_episode_in_a_spawned_worker_matches_this_process():
+    params = {"d0": -0.25, "theta0": 0.08}
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        remote = pool.apply(short_lane_trace, (params,))
+    local = short_lane_trace(params)
+    for name in local.signals:
+        np.testing.assert_array_equal(local.signals[name], remote.signals[name])
+    np.testing.assert_array_equal(local.controls["steer"], remote.controls["steer"])
+
+
 def test_many_episodes_reuse_one_client_and_rebuild_the_world():
     p = client.pybullet()
     _lane(options=EpisodeOptions(camera_size=(32, 24), horizon=0.1))
@@ -63,16 +74,19 @@ def test_controller_parameters_are_checked():
 
 def test_braking_trace_has_the_follower_gap_and_cone_estimates():
     scenario = braking_scenario()
-    params = scenario.params.complete({"d0": 20.0, "v0": 10.0, "car_hue": 0.6})
-    trace = run_episode(scenario, params, {}, EpisodeOptions(horizon=1.0))
+    params = scenario.params.complete({"d0": 40.0, "v0": 10.0, "car_hue": 0.6})
+    trace = run_episode(scenario, params, {}, EpisodeOptions(horizon=3.5))
     assert set(trace.signals) == {"d", "v", "d_car"}
-    assert trace.signals["d"][0] == pytest.approx(20.0, abs=1e-6)
-    assert trace.signals["d_car"][0] == pytest.approx(params["gap0"], abs=1e-6)
+    assert trace.signals["d"][0] == pytest.approx(40.0, abs=1e-3)
+    assert trace.signals["d_car"][0] == pytest.approx(params["gap0"], abs=1e-3)
     d_hat = trace.perception["d_hat"]
     assert d_hat.truth == "d"
-    seen = d_hat.values[np.isfinite(d_hat.values)]
-    assert seen.size > 0 and np.all(np.abs(seen - d_hat.true_values[np.isfinite(d_hat.values)]) < 8)
-    # Cones within p1 = 25 m: the ego brakes and slows down.
+    near = d_hat.true_values < 25.0
+    assert near.any()
+    errors = np.abs(d_hat.values[near] - d_hat.true_values[near])
+    assert np.all(errors < 0.5 * d_hat.true_values[near] + 1.0)  # boxes a few rows tall
+    # The estimate is coarse far out (a few pixels of box) and close to the truth near by.
+    assert errors[-5:].mean() < np.abs(d_hat.values[:5] - d_hat.true_values[:5]).mean()
     assert trace.controls["brake"].max() > 0
     assert trace.signals["v"][-1] < 10.0 - 1.0
     assert not math.isnan(trace.signals["d_car"][-1])

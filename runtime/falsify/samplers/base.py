@@ -4,8 +4,10 @@ A sampler takes its parameters in `__init__` (and does nothing else there), prop
 with `propose(n)` and learns from `observe(assignments, robustness)`; learned state carries a
 trailing underscore and is created on first use. All randomness flows from `seed` (an int or a
 numpy Generator). Active samplers minimise the robustness they observe; a robustness of NaN marks
-a sample whose episode failed and must be ignored. A campaign calls propose and observe
-alternately with fixed batch sizes, so a sampler may assume nothing about workers or timing.
+a sample whose episode failed and must be ignored. Observed assignments need not be the
+sampler's own proposals (a per-spec search shares every simulation with every sampler). A
+campaign calls propose and observe alternately with fixed batch sizes, so a sampler may assume
+nothing about workers or timing.
 """
 
 from __future__ import annotations

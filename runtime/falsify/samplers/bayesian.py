@@ -16,10 +16,11 @@ from threadpoolctl import threadpool_limits
 
 
 class BayesianSampler(Sampler):
-    """The first `initial` points come from a scrambled Halton sequence. Then a GP (Matern 5/2
-    with one length scale per feature, a noise term, normalised targets; hyperparameters are
-    re-tuned, warm-started, whenever the data grew by the factor `retune`) is fitted on the
-    observed robustness, with inputs in the unit cube and categorical parameters one-hot.
+    """Until `initial` points have been observed, proposals come from a scrambled Halton
+    sequence. Then a GP (Matern 5/2 with one length scale per feature, a noise term, normalised
+    targets; hyperparameters re-tuned, warm-started, whenever the data grew by the factor
+    `retune`) is fitted on the observed robustness, with inputs in the unit cube and
+    categorical parameters one-hot.
     `candidates` random points plus Gaussian perturbations of the best points so far are scored
     by the acquisition ("ei" or "lcb" with `kappa`); a batch is filled by the kriging believer
     (each chosen point joins the data at its predicted mean before the next is chosen).
@@ -52,13 +53,12 @@ class BayesianSampler(Sampler):
                 raise ValueError(f"unknown acquisition {self.acquisition!r} (ei or lcb)")
             self.points_ = np.zeros((0, self.encoding_.dim))
             self.values_ = np.zeros(0)
-            self.proposed_ = 0
             self.halton_ = qmc.Halton(d=self.encoding_.dim, scramble=True, seed=self.rng_)
 
     def _propose_points(self, n: int) -> np.ndarray:
         self._start()
         valid = ~np.isnan(self.values_)
-        first = max(0, min(n, self.initial - self.proposed_))
+        first = max(0, min(n, self.initial - len(self.values_)))
         if valid.sum() < 2:
             first = n
         chosen = [self.halton_.random(first)] if first else []
@@ -66,7 +66,6 @@ class BayesianSampler(Sampler):
             # The matrices are tiny: BLAS threads only contend with the episodes' workers.
             with threadpool_limits(limits=1):
                 chosen.append(self._optimise(n - first, valid))
-        self.proposed_ += n
         return np.vstack(chosen)
 
     def _targets(self, valid: np.ndarray) -> np.ndarray:

@@ -83,10 +83,12 @@ def detect(frame: Frame) -> LaneFeatures:
         return LaneFeatures(None, None)
     mask = ground > road + 0.45 * (brightest - road)
     tracks: dict[str, list[tuple[float, float]]] = {"left": [], "right": []}
-    for row, row_mask in zip(rows[::-1], mask[::-1], strict=True):  # from near to far
+    runs = _run_centres(mask, u)
+    for i in range(len(rows) - 1, -1, -1):  # from near to far
+        row = rows[i]
         x = distance[row]
         # Lateral position of each run: the ray through (u, v) meets the road at depth t.
-        lateral = -_run_centres(row_mask, u) * camera.mount_height / down[row]
+        lateral = -runs[i] * camera.mount_height / down[row]
         for side, points in tracks.items():
             candidate = _follow(points, x, lateral, side)
             if candidate is not None:
@@ -105,24 +107,31 @@ def _follow(points: list[tuple[float, float]], x: float, lateral: np.ndarray, si
         if own.size == 0:
             return None
         return float(own.min() if side == "left" else own.max())
-    if len(points) >= 3:
-        recent = np.asarray(points[-8:])
-        slope, intercept = np.polyfit(recent[:, 0], recent[:, 1], 1)
-        predicted = intercept + slope * x
-    else:
-        predicted = points[-1][1]
+    predicted = points[-1][1]
+    if len(points) >= 3:  # extrapolate the least-squares line through the last few points
+        recent = points[-8:]
+        mx = sum(p[0] for p in recent) / len(recent)
+        my = sum(p[1] for p in recent) / len(recent)
+        sxx = sum((p[0] - mx) ** 2 for p in recent)
+        if sxx > 0:
+            slope = sum((p[0] - mx) * (p[1] - my) for p in recent) / sxx
+            predicted = my + slope * (x - mx)
     nearest = lateral[np.argmin(np.abs(lateral - predicted))]
     return float(nearest) if abs(nearest - predicted) <= TRACK_TOLERANCE else None
 
 
-def _run_centres(row: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Centres (normalised u) of the runs of True in one mask row, leaving out runs cut by the
-    image border (their centre is not the stripe's)."""
-    padded = np.concatenate(([False], row, [False])).astype(np.int8)
-    edges = np.flatnonzero(np.diff(padded))
-    starts, ends = edges[::2], edges[1::2] - 1
-    inside = (starts > 0) & (ends < row.size - 1)
-    return (cols[starts[inside]] + cols[ends[inside]]) / 2
+def _run_centres(mask: np.ndarray, cols: np.ndarray) -> list[np.ndarray]:
+    """Per mask row, the centres (normalised u) of its runs of True, leaving out runs cut by
+    the image border (their centre is not the stripe's)."""
+    padded = np.pad(mask, ((0, 0), (1, 1))).astype(np.int8)
+    rising_rows, starts = np.nonzero(np.diff(padded, axis=1) == 1)
+    _, ends = np.nonzero(np.diff(padded, axis=1) == -1)
+    ends = ends - 1
+    inside = (starts > 0) & (ends < mask.shape[1] - 1)
+    centres = (cols[starts] + cols[ends]) / 2
+    split = np.searchsorted(rising_rows, np.arange(1, mask.shape[0]))
+    keep = np.split(inside, split)
+    return [c[k] for c, k in zip(np.split(centres, split), keep, strict=True)]
 
 
 def _fit(points: list[tuple[float, float]]) -> Boundary | None:
