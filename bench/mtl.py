@@ -120,6 +120,7 @@ def exact_bench(sizes: list[int], timeout: float, seed: int) -> None:
 
 def torch_bench(batch: int, samples: int, seed: int, repeats: int = 20) -> None:
     import torch
+
     from cegis.lang import load_specs
     from cegis.runtime.mtl.torch_monitor import robustness
 

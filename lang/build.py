@@ -5,10 +5,10 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from cegis.lang import ast
 from lark import Token, Transformer, Tree, v_args
 
 from cegis.diagnostics import Span
+from cegis.lang import ast
 
 _NUMBER = re.compile(r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 

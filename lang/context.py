@@ -5,9 +5,8 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-from cegis.lang.analysis import Reference, Symbol
-
 from cegis.diagnostics import Diagnostic, Severity, Span
+from cegis.lang.analysis import Reference, Symbol
 
 
 class Context:

@@ -12,13 +12,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from cegis.diagnostics import Span
 from cegis.lang import ast
 from cegis.lang.analysis import Symbol
 from cegis.lang.context import Context, suggest
 from cegis.lang.units import DIMENSIONLESS, Dim, UnitError, dim_text, div, mul, parse_unit, power
 from cegis.runtime import expr as rx
-
-from cegis.diagnostics import Span
 
 
 @dataclass(frozen=True)

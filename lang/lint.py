@@ -6,11 +6,10 @@ import json
 import os
 from collections.abc import Iterable
 
+from cegis.diagnostics import CegisError, Diagnostic, Severity
 from cegis.lang.analysis import analyze
 from cegis.lang.codes import CODES
 from cegis.lang.loader import not_utf8
-
-from cegis.diagnostics import CegisError, Diagnostic, Severity
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
 

@@ -13,6 +13,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cegis.diagnostics import CegisError, Diagnostic, Severity, Span
 from cegis.lang.analysis import Symbol
 from cegis.lang.build import build
 from cegis.lang.context import Context
@@ -22,8 +23,6 @@ from cegis.lang.scn import ScnChecker
 from cegis.lang.syntax import parse
 from cegis.runtime.mtl.formula import Formula, SpecFile
 from cegis.runtime.scenario import Scenario
-
-from cegis.diagnostics import CegisError, Diagnostic, Severity, Span
 
 Reader = Callable[[str], str | None]
 

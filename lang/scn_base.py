@@ -12,6 +12,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from cegis.diagnostics import Span
 from cegis.lang import ast
 from cegis.lang.analysis import Symbol
 from cegis.lang.context import Context, suggest
@@ -30,8 +31,6 @@ from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
 from cegis.runtime.mtl.formula import Spec, signals
 from cegis.runtime.registry import Registry, WorldInfo, registry
-
-from cegis.diagnostics import Span
 
 # (imported path as written, span of the path) -> checked module, or None when unreadable
 ImportLoader = Callable[[str, Span], MtlModule | None]

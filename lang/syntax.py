@@ -17,12 +17,12 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from cegis.lang.units import UNITS
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.lexer import TerminalDef
 
 from cegis.diagnostics import Diagnostic, Severity, Span
+from cegis.lang.units import UNITS
 
 GRAMMARS = Path(__file__).parent
 MAX_ERRORS = 25

@@ -44,8 +44,8 @@ BLOCKADE = AgentKindInfo(
 FOLLOWER = AgentKindInfo(
     name="Follower",
     doc="A car behind the ego that knows where the cones are and brakes for them, not for the "
-    "ego: it holds its speed until stopping 8.4 m before the cones needs 4 m/s^2, then brakes "
-    "with exactly the deceleration needed.",
+    "ego: optimally, from the start with the constant deceleration that stops its front bumper "
+    "8.4 m before the cones.",
     properties=(Quantity("speed", "m/s", "initial speed"),),
     observables=(
         Quantity("gap", "m", "from the follower's front bumper to the ego's rear bumper"),

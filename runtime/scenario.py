@@ -11,10 +11,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import Expr, Name
 from cegis.runtime.mtl.formula import Spec
-
-from cegis.diagnostics import CegisError
 
 Value = float | str
 

@@ -1,9 +1,12 @@
 """`cegis identify SCENARIO`: how far the surrogate dynamics are from the simulator.
 
-Samples simulator episodes (random parameters and controller gains, from --seed; --gains
-initial keeps the template's initial gains), maps them
-through alpha, and prints per state the one-step mismatch against the surrogate dynamics (max
-and 99th percentile) and the disturbance interval `x' = rhs + [low, high]` the surrogate needs.
+Samples simulator episodes (random parameters, and controller gains uniform in their declared
+box, from --seed; --gains initial keeps the template's initial gains), maps them through alpha,
+and prints per state the one-step mismatch against the surrogate dynamics (max and 99th
+percentile) and the disturbance interval `x' = rhs + [low, high]` the surrogate needs. By
+default only transitions inside phi_M's safe set count (each trace up to its first step outside
+the invariants `always P` of the surrogate's specs: beyond it phi_M is violated anyway);
+--region all counts every transition.
 Exit 0 when every state's declared disturbance covers the samples, 1 when one does not.
 """
 
@@ -27,6 +30,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="controller parameters of the episodes: uniform in their bounds (default) or the "
         "template's initial values",
     )
+    parser.add_argument(
+        "--region",
+        choices=("safe", "all"),
+        default="safe",
+        help="transitions counted: within phi_M's safe set (default) or all",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -39,7 +48,12 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario)
     progress = None if args.json else _progress
     result = identify(
-        scenario, args.episodes, args.seed, progress=progress, random_gains=args.gains == "random"
+        scenario,
+        args.episodes,
+        args.seed,
+        progress=progress,
+        random_gains=args.gains == "random",
+        restrict=args.region == "safe",
     )
     if args.json:
         sys.stdout.write(json.dumps({"scenario": scenario.name, **result.to_json()}) + "\n")
@@ -49,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
             f"{scenario.name}: {result.transitions} transitions from {result.episodes} episodes "
             f"(seed {result.seed}), step {scenario.step:g} s"
         )
+        print(f"  region: {result.region}; {result.excluded} transitions left out")
         print(f"  {'state':<8} {'max err':>10} {'p99 err':>10}   needed disturbance     declared")
         for s in result.states:
             unit = units.get(s.state, "")

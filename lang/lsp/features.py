@@ -12,11 +12,11 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from cegis.lang.analysis import Analysis, Symbol
-from cegis.lang.lsp.positions import LineIndex, contains
 from lsprotocol import types
 
 from cegis.diagnostics import Diagnostic, Severity, Span
+from cegis.lang.analysis import Analysis, Symbol
+from cegis.lang.lsp.positions import LineIndex, contains
 
 if TYPE_CHECKING:
     from cegis.runtime.registry import Quantity, Registry

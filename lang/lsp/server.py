@@ -18,15 +18,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
-from cegis.lang.analysis import Analysis
-from cegis.lang.lsp import features
-from cegis.lang.lsp.positions import LineIndex
-from cegis.lang.lsp.stdio import RepairingReader, protocol_stdout
 from lsprotocol import types
 from pygls import uris
 from pygls.lsp.server import LanguageServer
 
 from cegis.diagnostics import Diagnostic, Severity, Span
+from cegis.lang.analysis import Analysis
+from cegis.lang.lsp import features
+from cegis.lang.lsp.positions import LineIndex
+from cegis.lang.lsp.stdio import RepairingReader, protocol_stdout
 
 logger = logging.getLogger("cegis.lsp")
 

@@ -10,10 +10,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from cegis.runtime.falsify.store import Sample
-from cegis.runtime.scenario import Options, Param, ParamSpace, Value
 from scipy.stats import beta
 from sklearn.tree import DecisionTreeClassifier
+
+from cegis.runtime.falsify.store import Sample
+from cegis.runtime.scenario import Options, Param, ParamSpace, Value
 
 
 @dataclass(frozen=True)

@@ -20,14 +20,13 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.executors import Engine
 from cegis.runtime.falsify.problem import Outcome, Problem, run_sample
 from cegis.runtime.falsify.samplers import sampler_class
 from cegis.runtime.falsify.search import PerSpecSearch
 from cegis.runtime.falsify.store import Sample, Store
 from cegis.runtime.scenario import Value
-
-from cegis.diagnostics import CegisError
 
 _POLL = 0.2  # s between checks for finished or overdue samples
 

@@ -1,15 +1,18 @@
 """The ARCH-COMP chasing-cars benchmark (CC1-CC5) as a pure-numpy black box.
 
 Dependency-light on purpose (numpy only, no cegis imports) so that a peer tool's environment can
-load this file by path. Five cars drive toward -y; car 1 is driven by the falsifier's inputs
-(throttle and brake in [0, 1], piecewise constant over `SEGMENTS` pieces of 5 s, the
-competition's input parametrisation), cars 2-5 chase the car ahead with a three-mode gap
-controller (the follower logic is reconstructed from a summary of the published model, so
-robustness values are not comparable with competition figures):
-    v_i' = -throttle_i - brake_i * v_i,  y_i' = v_i
-    gap_i = y_i - y_{i-1}: > 15 m chase (throttle 1), 10-15 m keep (coast), < 10 m brake (brake 1).
+load this file by path. The model is the published hybrid automaton: five cars on a line; car 1
+is driven by the falsifier's inputs (throttle and brake in [0, 1], piecewise constant over
+`SEGMENTS` pieces of 5 s):
+    y_1' = v_1,  v_1' = -throttle - brake * v_1
+and each of cars 2-5 follows the car ahead with a three-mode controller with hysteresis on its
+gap g_i = y_i - y_{i-1} (all start at rest in `keeping`):
+    keeping:  y_i' = -v_i, v_i' = 0       -> chasing when g_i >= 15, -> braking when g_i <= 5
+    chasing:  y_i' = -v_i, v_i' = 1       -> keeping when g_i <= 10
+    braking:  y_i' = -v_i, v_i' = -v_i    -> chasing when g_i >= 20
 The specifications are the published CC1-CC5 formulas over the gaps, evaluated with discrete-time
-robustness (RTAMT's semantics: a window is cut at the end of the trace).
+robustness (RTAMT's semantics: a window is cut at the end of the trace). Integration is forward
+Euler at `DT`, so values differ slightly from the competition's Simulink runs.
 """
 
 from __future__ import annotations
@@ -23,8 +26,13 @@ HORIZON = 100.0  # s
 DT = 0.1  # s, Euler step and sampling period
 SEGMENTS = 20  # pieces of the piecewise-constant inputs
 START = (0.0, 10.0, 20.0, 30.0, 40.0)  # initial positions, m; all cars start at rest
-CHASE_ABOVE = 15.0  # m
-BRAKE_BELOW = 10.0  # m
+KEEPING, CHASING, BRAKING = 0, 1, 2
+# mode -> ((gap test, threshold, next mode), ...), checked in order before each step
+SWITCHES = {
+    KEEPING: ((">=", 15.0, CHASING), ("<=", 5.0, BRAKING)),
+    CHASING: (("<=", 10.0, KEEPING),),
+    BRAKING: ((">=", 20.0, CHASING),),
+}
 
 
 def input_names() -> list[str]:
@@ -44,20 +52,22 @@ def simulate(inputs: Sequence[float]) -> np.ndarray:
     v = [0.0] * 5
     out = np.empty((5, steps + 1))
     out[:, 0] = y
+    mode = [KEEPING] * 5
     for k in range(steps):
         segment = min(int(k * SEGMENTS / steps), SEGMENTS - 1)
-        accel = [-throttle[segment] - brake[segment] * v[0]]
+        dv = [-throttle[segment] - brake[segment] * v[0]]
+        dy = [v[0]]
         for i in range(1, 5):
             gap = y[i] - y[i - 1]
-            if gap > CHASE_ABOVE:
-                accel.append(-1.0)
-            elif gap < BRAKE_BELOW:
-                accel.append(-v[i])
-            else:
-                accel.append(0.0)
+            for test, threshold, target in SWITCHES[mode[i]]:
+                if (gap >= threshold) if test == ">=" else (gap <= threshold):
+                    mode[i] = target
+                    break
+            dv.append({KEEPING: 0.0, CHASING: 1.0, BRAKING: -v[i]}[mode[i]])
+            dy.append(-v[i])
         for i in range(5):
-            y[i] += DT * v[i]
-            v[i] += DT * accel[i]
+            y[i] += DT * dy[i]
+            v[i] += DT * dv[i]
         out[:, k + 1] = y
     return out
 

@@ -10,8 +10,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from cegis.runtime.scenario import Normal, Options, Param, ParamSpace, Range, Value
 from scipy.stats import truncnorm
+
+from cegis.runtime.scenario import Normal, Options, Param, ParamSpace, Range, Value
 
 
 class CubeEncoding:

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from cegis.runtime.falsify import chasing_cars, synthetic
 from cegis.runtime.scenario import Param, ParamSpace, Range, Scenario, Value
 from cegis.runtime.trace import Trace

@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+
 from cegis.runtime.falsify.samplers import Assignment, make_sampler, sampler_class
 from cegis.runtime.scenario import ParamSpace, Value
 

@@ -16,10 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Value
 from cegis.runtime.trace import Trace
-
-from cegis.diagnostics import CegisError
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS config (key TEXT PRIMARY KEY, value TEXT NOT NULL);

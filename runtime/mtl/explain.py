@@ -13,6 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.mtl.formula import (
     Always,
     And,
@@ -32,8 +34,6 @@ from cegis.runtime.mtl.formula import (
 )
 from cegis.runtime.mtl.monitor import as_formula, robustness_table
 from cegis.runtime.mtl.samples import check_dt, interval_samples
-
-from cegis.diagnostics import CegisError
 
 
 @dataclass(frozen=True)

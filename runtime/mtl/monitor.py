@@ -8,6 +8,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 
 import numpy as np
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import CONSTANTS
 from cegis.runtime.mtl.formula import Formula, Spec
 from cegis.runtime.mtl.formula import signals as formula_signals
@@ -15,8 +17,6 @@ from cegis.runtime.mtl.numpy_algebra import NumpyAlgebra
 from cegis.runtime.mtl.samples import check_dt
 from cegis.runtime.mtl.semantics import robustness_signals
 from cegis.runtime.trace import Trace
-
-from cegis.diagnostics import CegisError
 
 _ALGEBRA = NumpyAlgebra()
 

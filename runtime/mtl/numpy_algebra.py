@@ -4,10 +4,11 @@ min/max filters (long ones)."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
 from cegis.runtime.expr import NUMPY
 from cegis.runtime.mtl.formula import Predicate
 from cegis.runtime.mtl.semantics import Algebra, undefined
-from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 # Short windows: log2(width) <= 6 vectorised passes beat the filters' per-sample bookkeeping.
 _DOUBLING_UP_TO = 64

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import math
 
-from cegis.runtime.mtl.formula import Interval
-
 from cegis.diagnostics import CegisError
+from cegis.runtime.mtl.formula import Interval
 
 _TOLERANCE = 1e-9
 

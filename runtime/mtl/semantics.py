@@ -18,6 +18,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import Any
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import Backend, evaluate
 from cegis.runtime.expr import to_text as expr_text
 from cegis.runtime.mtl.formula import (
@@ -39,8 +40,6 @@ from cegis.runtime.mtl.formula import (
     to_text,
 )
 from cegis.runtime.mtl.samples import interval_samples
-
-from cegis.diagnostics import CegisError
 
 Array = Any
 

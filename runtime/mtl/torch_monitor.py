@@ -23,13 +23,13 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 import torch
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import torch_backend
 from cegis.runtime.mtl.formula import Formula, Predicate
 from cegis.runtime.mtl.monitor import as_formula, needed_signals
 from cegis.runtime.mtl.samples import check_dt
 from cegis.runtime.mtl.semantics import Algebra, robustness_signals, undefined
-
-from cegis.diagnostics import CegisError
 
 Tensor = torch.Tensor
 

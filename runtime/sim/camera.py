@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from cegis.runtime.sim.client import pybullet
 from cegis.runtime.sim.vehicle import Pose
 

@@ -14,6 +14,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import evaluate
 from cegis.runtime.registry import load_factory, registry
 from cegis.runtime.scenario import Scenario, Value
@@ -22,8 +24,6 @@ from cegis.runtime.sim.camera import CameraSpec, Frame
 from cegis.runtime.sim.perception.base import PerceptionModule, Sensors
 from cegis.runtime.sim.world import AgentSetup, World
 from cegis.runtime.trace import PerceptionTrace, Trace
-
-from cegis.diagnostics import CegisError
 
 
 @dataclass(frozen=True)

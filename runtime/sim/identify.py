@@ -1,10 +1,15 @@
 """How well the surrogate dynamics f_M over-approximate the simulator (`cegis identify`).
 
 Episodes of the simulator (random world parameters from the scenario's distributions, random
-controller parameters within their bounds, all from one seed) give transitions
+controller parameters uniform in their declared box, all from one seed) give transitions
 alpha(x_S(i)) -> alpha(x_S(i+1)) under the applied control u(i). For each, f_M is integrated
 over one step from alpha(x_S(i)) with u(i) held (RK4) and compared with alpha(x_S(i+1)). The
 mismatch divided by the step is the disturbance w the surrogate needs in x' = f(x, u) + w.
+
+The region sampled is, by default, the safe set of phi_M: the state invariants `always P` among
+the surrogate's specs. A trace counts up to its first step outside them, because from there on
+phi_M is already violated and the surrogate's behaviour no longer decides anything (a car whose
+lane detector failed and that left the road is not a kinematic bicycle on the road any more).
 """
 
 from __future__ import annotations
@@ -13,7 +18,19 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from cegis.runtime.expr import evaluate
+
+from cegis.runtime.expr import evaluate, free_names
+from cegis.runtime.mtl.formula import (
+    UNBOUNDED,
+    Always,
+    And,
+    Const,
+    Formula,
+    Not,
+    Or,
+    Predicate,
+)
+from cegis.runtime.mtl.formula import to_text as formula_text
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 from cegis.runtime.sim.sampling import sample_params
@@ -44,11 +61,15 @@ class Identification:
     episodes: int
     seed: int
     states: tuple[StateFit, ...]
+    region: str = "everywhere"  # where transitions were counted (see `safe_set`)
+    excluded: int = 0  # transitions left out: at or after a trace's first exit from the region
 
     def to_json(self) -> dict:
         return {
             "episodes": self.episodes,
             "transitions": self.transitions,
+            "excluded_transitions": self.excluded,
+            "region": self.region,
             "seed": self.seed,
             "states": {
                 s.state: {
@@ -86,11 +107,74 @@ def sample_traces(
     return traces
 
 
-def one_step_disturbance(scenario: Scenario, traces: list[Trace]) -> dict[str, np.ndarray]:
-    """Per state, w = (x(i+1) - f_M integrated over one step from x(i)) / dt, all transitions."""
+def safe_set(scenario: Scenario) -> tuple[Formula, ...]:
+    """The state invariants of phi_M: `always P` (from time 0, unbounded) among the surrogate's
+    specs, where P is a Boolean combination of predicates on the surrogate's states."""
+    states = set(scenario.surrogate.state)
+    found = []
+    for spec in scenario.surrogate.specs:
+        formula = spec.formula
+        if (
+            isinstance(formula, Always)
+            and formula.interval.lo == 0
+            and formula.interval.hi == UNBOUNDED.hi
+            and _is_state_formula(formula.arg, states)
+        ):
+            found.append(formula.arg)
+    return tuple(found)
+
+
+def _is_state_formula(formula: Formula, states: set[str]) -> bool:
+    if isinstance(formula, Const):
+        return True
+    if isinstance(formula, Predicate):
+        return (free_names(formula.left) | free_names(formula.right)) <= states
+    if isinstance(formula, Not):
+        return _is_state_formula(formula.arg, states)
+    if isinstance(formula, (And, Or)):
+        return _is_state_formula(formula.left, states) and _is_state_formula(formula.right, states)
+    return False
+
+
+_COMPARE = {
+    "<": np.less,
+    "<=": np.less_equal,
+    ">": np.greater,
+    ">=": np.greater_equal,
+    "==": np.equal,
+    "!=": np.not_equal,
+}
+
+
+def _holds(formula: Formula, env: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Pointwise truth of a state formula over the samples in `env`."""
+    if isinstance(formula, Const):
+        return np.full(len(next(iter(env.values()))), formula.value)
+    if isinstance(formula, Predicate):
+        left, right = evaluate(formula.left, env), evaluate(formula.right, env)
+        return np.asarray(_COMPARE[formula.op](left, right))
+    if isinstance(formula, Not):
+        return ~_holds(formula.arg, env)
+    combine = np.logical_and if isinstance(formula, And) else np.logical_or
+    return combine(_holds(formula.left, env), _holds(formula.right, env))
+
+
+def region_text(scenario: Scenario, restrict: bool = True) -> str:
+    """A one-line description of where `identify` counts transitions."""
+    invariants = safe_set(scenario) if restrict else ()
+    if not invariants:
+        return "everywhere"
+    return "safe set of phi_M: " + " and ".join(formula_text(f) for f in invariants)
+
+
+def one_step_disturbance(
+    scenario: Scenario, traces: list[Trace], restrict: bool = False
+) -> dict[str, np.ndarray]:
+    """Per state, w = (x(i+1) - f_M integrated over one step from x(i)) / dt, over every
+    transition (with `restrict`, only those before a trace first leaves phi_M's safe set)."""
     states = scenario.surrogate.state
     rhs = {d.state: d.rhs for d in scenario.surrogate.dynamics}
-    now, after, env = _transitions(scenario, traces)
+    now, after, env = _transitions(scenario, traces, safe_set(scenario) if restrict else ())
     dt = scenario.step
     h = dt / _RK4_SUBSTEPS
     x = {s: now[s].copy() for s in states}
@@ -110,24 +194,38 @@ def one_step_disturbance(scenario: Scenario, traces: list[Trace]) -> dict[str, n
     return {s: (after[s] - x[s]) / dt for s in states}
 
 
-def _transitions(scenario: Scenario, traces: list[Trace]):
-    """Stacked (x(i), x(i+1), environment of step i) over every trace's transitions."""
+def counted(scenario: Scenario, trace: Trace, invariants: tuple[Formula, ...]) -> int:
+    """How many of `trace`'s transitions lie before its first state outside `invariants`
+    (x(i) and x(i+1) both inside)."""
+    n = trace.length
+    inside = np.ones(n, dtype=bool)
+    if invariants:
+        env = {s: trace.signals[s] for s in scenario.surrogate.state}
+        with np.errstate(all="ignore"):
+            for formula in invariants:
+                inside &= _holds(formula, env)
+    first_out = int(np.argmin(inside)) if not inside.all() else n
+    return max(first_out - 1, 0)
+
+
+def _transitions(scenario: Scenario, traces: list[Trace], invariants: tuple[Formula, ...]):
+    """Stacked (x(i), x(i+1), environment of step i) over the counted transitions."""
     states = scenario.surrogate.state
     now: dict[str, list[np.ndarray]] = {s: [] for s in states}
     after: dict[str, list[np.ndarray]] = {s: [] for s in states}
     env: dict[str, list[np.ndarray]] = {}
     for trace in traces:
-        n = trace.length - 1
+        n = counted(scenario, trace, invariants)
         for s in states:
-            now[s].append(trace.signals[s][:-1])
-            after[s].append(trace.signals[s][1:])
+            now[s].append(trace.signals[s][:n])
+            after[s].append(trace.signals[s][1 : n + 1])
         values = {**trace.controls, **{k: p.values for k, p in trace.perception.items()}}
         values.update({k: np.full(n + 1, v) for k, v in trace.controller.items()})
         values.update(
             {k: np.full(n + 1, v) for k, v in trace.params.items() if not isinstance(v, str)}
         )
         for name, series in values.items():
-            env.setdefault(name, []).append(np.asarray(series, dtype=float)[:-1])
+            env.setdefault(name, []).append(np.asarray(series, dtype=float)[:n])
     stack = lambda table: {k: np.concatenate(v) for k, v in table.items()}  # noqa: E731
     return stack(now), stack(after), stack(env)
 
@@ -139,16 +237,20 @@ def identify(
     options: EpisodeOptions | None = None,
     progress: Callable[[int, int], None] | None = None,
     random_gains: bool = True,
+    restrict: bool = True,
 ) -> Identification:
-    """Sample the simulator and measure the surrogate dynamics' one-step mismatch."""
+    """Sample the simulator and measure the surrogate dynamics' one-step mismatch (within
+    phi_M's safe set unless `restrict` is off)."""
     traces = sample_traces(scenario, episodes, seed, options, progress, random_gains)
-    return summarize(scenario, traces, seed)
+    return summarize(scenario, traces, seed, restrict)
 
 
-def summarize(scenario: Scenario, traces: list[Trace], seed: int) -> Identification:
-    """Per state: the one-step errors and the disturbance interval the transitions need,
-    checked against the declared one (none declared counts as [0, 0])."""
-    w = one_step_disturbance(scenario, traces)
+def summarize(
+    scenario: Scenario, traces: list[Trace], seed: int, restrict: bool = True
+) -> Identification:
+    """Per state: the one-step errors and the disturbance interval the counted transitions
+    need, checked against the declared one (none declared counts as [0, 0])."""
+    w = one_step_disturbance(scenario, traces, restrict)
     declared = {d.state: d.disturbance for d in scenario.surrogate.dynamics}
     fits = []
     for state in scenario.surrogate.state:
@@ -166,5 +268,8 @@ def summarize(scenario: Scenario, traces: list[Trace], seed: int) -> Identificat
                 state, float(error.max()), float(np.percentile(error, 99)), needed, bound, outside
             )
         )
-    transitions = sum(t.length - 1 for t in traces)
-    return Identification(transitions, len(traces), seed, tuple(fits))
+    invariants = safe_set(scenario) if restrict else ()
+    transitions = sum(counted(scenario, t, invariants) for t in traces)
+    excluded = sum(t.length - 1 for t in traces) - transitions
+    region = region_text(scenario, restrict)
+    return Identification(transitions, len(traces), seed, tuple(fits), region, excluded)

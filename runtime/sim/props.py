@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 
 import pybullet_data
+
 from cegis.runtime.sim.client import pybullet
 from cegis.runtime.sim.vehicle import LENGTH, REAR_OVERHANG, WHEELBASE, Pose
 

@@ -1,9 +1,11 @@
 """Full-size cars: PyBullet's racecar scaled to a 2.5 m wheelbase, with real mass and motors.
 
-A `Car` is driven only through its actuators: `steer` sets the front steering hinges (position
-control), and the four wheel motors (velocity control) run a low-level speed loop: the reference
-speed holds still unless `brake` (a commanded deceleration, m/s^2 >= 0) lowers it. The chassis
-pose, speed and so every observable come from PyBullet's physics, never from a kinematic model.
+A `Car` is driven only through its actuators, which track their commands within a few physics
+steps, as a production car's do: `steer` sets the front steering hinges (position control, at
+the Ackermann angles), `brake` (a commanded deceleration, m/s^2 >= 0) sets wheel-motor torques
+that realise it at once and hold the car once stopped, and with no brake the rear wheels (with
+a differential) run a speed hold on the chassis speed. The chassis pose, speed and so every
+observable come from PyBullet's physics, never from a kinematic model.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import os
 from dataclasses import dataclass
 
 import pybullet_data
+
 from cegis.runtime.sim.client import pybullet
 
 RACECAR_WHEELBASE = 0.325  # m, in racecar.urdf
@@ -23,10 +26,18 @@ MASS = 1500.0  # kg, a mid-size car
 LENGTH = 4.4  # m, bumper to bumper
 REAR_OVERHANG = 0.9  # m, from the rear axle (the car's reference point) to the rear bumper
 FRONT_OVERHANG = LENGTH - REAR_OVERHANG - WHEELBASE  # m, front axle to front bumper
+TRACK = 0.2 * SCALE  # m between the left and right wheels
 MAX_STEER = 0.6  # rad, the steering hinges' travel
 STEER_GAIN = 0.6  # steering hinges settle within about 25 ms (6 physics steps)
-STEER_TORQUE = 8000.0  # N m at each steering hinge (more would yaw the body by reaction)
+STEER_TORQUE = 8000.0  # N m at each steering hinge
 MAX_BRAKE = 10.0  # m/s^2, about what the tyres' friction allows
+MAX_DRIVE = 3.0  # m/s^2, a mid-size car's acceleration at low speed
+DRIVE_TORQUE = MASS * MAX_DRIVE * WHEEL_RADIUS / 2  # N m at each rear wheel
+# m/s^2 the tyres' contacts cost a rolling car: measured 0.5-0.6 at 3-13 m/s, falling to 0.1 at
+# 0.7 m/s and nothing at 0.3 m/s (taken as a ramp from 0.5 to 1.5 m/s)
+ROLLING_DRAG = 0.5
+SPEED_HOLD_P = 3.0  # proportional gain of the speed hold
+SPEED_HOLD_I = 20.0  # 1/s, its integral gain
 _WHEELS = (2, 3, 5, 7)
 _STEERING = (4, 6)
 _CHASSIS = 1
@@ -96,6 +107,9 @@ class Car:
         self.reference_speed = 0.0
         self.steer_command = 0.0
         self.brake_command = 0.0
+        self._hold_error = 0.0  # m/s, the speed hold's integral term
+        self._hold_push = 0.0  # m/s, its proportional term
+        self._drag = 0.0  # m/s^2, the rolling drag at the current speed
         for joint in range(p.getNumJoints(self.body, physicsClientId=cid)):
             p.setJointMotorControl2(
                 self.body, joint, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=cid
@@ -130,6 +144,10 @@ class Car:
                 r, w = WHEEL_RADIUS, 0.045 * SCALE
                 across = mass * (3 * r * r + w * w) / 12
                 inertia = (across, across, mass * r * r / 2)
+                # Per wheel, per m/s^2: decelerating the car's mass and spinning down the wheel.
+                self._brake_torque_per_decel = (MASS * r + len(_WHEELS) * inertia[2] / r) / len(
+                    _WHEELS
+                )
             elif link == _CHASSIS:
                 a, b, c = LENGTH, 1.8, 0.6
                 inertia = (
@@ -144,11 +162,15 @@ class Car:
                 link,
                 mass=mass,
                 localInertiaDiagonal=inertia,
-                linearDamping=0.0,  # PyBullet's default damping would act as a drag of
-                angularDamping=0.0,  # about 0.5 m/s^2 at 12 m/s
                 **(_TYRE if link in _WHEELS else {"lateralFriction": 1.0}),
                 physicsClientId=self.cid,
             )
+        # Damping is a property of the whole body, set on its base alone: given with a link's
+        # mass, PyBullet would put that mass on the base. Its default would act as a drag of
+        # about 0.5 m/s^2 at 12 m/s.
+        p.changeDynamics(
+            self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=self.cid
+        )
 
     def command(self, steer: float = 0.0, brake: float = 0.0) -> None:
         """Set the actuators for the next control period (clipped to what the car can do)."""
@@ -156,31 +178,50 @@ class Car:
         self.brake_command = min(max(float(brake), 0.0), MAX_BRAKE)
 
     def before_step(self, dt: float) -> None:
-        """The low-level loop, once per physics step: lower the reference speed by the brake
-        command and drive the wheel motors and steering hinges towards it."""
-        self.reference_speed = max(0.0, self.reference_speed - self.brake_command * dt)
+        """The low-level loops, once per physics step: the brakes, or the speed hold (a PI
+        loop on the chassis speed, which the tyres' slip in turns would otherwise let drop)."""
+        speed = self.speed()
+        self._drag = ROLLING_DRAG * min(max((speed - 0.5) / 1.0, 0.0), 1.0)
+        if self.brake_command > 0 or self.reference_speed <= 0:
+            self.reference_speed = max(0.0, speed) if self.brake_command > 0 else 0.0
+            self._hold_error = self._hold_push = 0.0
+        else:
+            error = self.reference_speed - speed
+            self._hold_error += SPEED_HOLD_I * error * dt
+            self._hold_push = SPEED_HOLD_P * error
         self._drive()
 
     def _drive(self) -> None:
-        """Rear-wheel drive holds the reference speed; the front wheels roll freely (locked to
-        the same speed they would scrub in turns) except under braking, when all four brake."""
+        """Steering: the hinges at the Ackermann angles of the commanded mean angle (each front
+        wheel rolls round the same centre). Braking: each wheel's motor aims at standstill with
+        at most the torque that, with the rolling drag, realises the commanded deceleration
+        (so it acts at once, and holds the car once stopped).
+        Otherwise rear-wheel drive holds the reference speed and the front wheels roll freely."""
         p = pybullet()
-        wheel_speed = self.reference_speed / WHEEL_RADIUS
-        torque = MASS * MAX_BRAKE * 1.5 * WHEEL_RADIUS / len(_WHEELS)
-        front = torque if self.brake_command > 0 else 0.0
+        curvature = math.tan(self.steer_command) / WHEELBASE
+        if self.brake_command > 0:
+            decel = max(self.brake_command - self._drag, 0.0)
+            torque = decel * self._brake_torque_per_decel
+            targets = [0.0] * len(_WHEELS)
+            forces = [torque] * len(_WHEELS)
+        else:
+            wheel_speed = (self.reference_speed + self._hold_push + self._hold_error) / WHEEL_RADIUS
+            spread = TRACK / 2 * curvature  # a differential: the inner wheel turns slower
+            targets = [wheel_speed * (1 - spread), wheel_speed * (1 + spread), 0.0, 0.0]
+            forces = [DRIVE_TORQUE, DRIVE_TORQUE, 0.0, 0.0]
         p.setJointMotorControlArray(
             self.body,
             _WHEELS,
             p.VELOCITY_CONTROL,
-            targetVelocities=[wheel_speed] * len(_WHEELS),
-            forces=[torque, torque, front, front],
+            targetVelocities=targets,
+            forces=forces,
             physicsClientId=self.cid,
         )
         p.setJointMotorControlArray(
             self.body,
             _STEERING,
             p.POSITION_CONTROL,
-            targetPositions=[self.steer_command] * 2,
+            targetPositions=_ackermann(curvature),
             forces=[STEER_TORQUE] * 2,
             positionGains=[STEER_GAIN] * 2,
             physicsClientId=self.cid,
@@ -202,3 +243,13 @@ class Car:
         velocity, _ = p.getBaseVelocity(self.body, physicsClientId=self.cid)
         yaw = self.pose().yaw
         return velocity[0] * math.cos(yaw) + velocity[1] * math.sin(yaw)
+
+
+def _ackermann(curvature: float) -> list[float]:
+    """The left and right steering hinge angles that turn about one centre at `curvature`
+    (1/m, positive to the left) from the rear axle's centre."""
+    half = TRACK / 2
+    return [
+        math.atan(WHEELBASE * curvature / (1 - half * curvature)),
+        math.atan(WHEELBASE * curvature / (1 + half * curvature)),
+    ]

@@ -11,10 +11,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Value
 from cegis.runtime.sim.camera import CameraSpec, Frame
-
-from cegis.diagnostics import CegisError
 
 
 @dataclass(frozen=True)

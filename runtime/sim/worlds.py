@@ -6,6 +6,7 @@ import colorsys
 import math
 from collections.abc import Mapping, Sequence
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Value
 from cegis.runtime.sim import props
 from cegis.runtime.sim.camera import CameraSpec, Frame, render
@@ -22,8 +23,6 @@ from cegis.runtime.sim.vehicle import (
     paint,
 )
 from cegis.runtime.sim.world import AgentSetup, World, agent_of_kind, the_ego
-
-from cegis.diagnostics import CegisError
 
 _INVISIBLE = (1.0, 1.0, 1.0, 0.0)
 _CAR_GROUP = 2  # cars collide with the ground, never with each other
@@ -128,19 +127,17 @@ class ConeBlockade(StraightRoad):
     """Cones across lanes 0 and 1 with a broken-down car behind them, traffic at a constant speed
     in the free lanes, and a follower behind the ego that brakes for the cones.
 
-    The follower knows where the cones are and does not react to the ego: it aims to stop with
-    its front bumper `FOLLOWER_STOP` m before the cone line, holding its speed until the constant
-    deceleration that stops it there reaches `FOLLOWER_DECEL`, then braking with exactly the
-    deceleration needed. So the ego must stop between 0.5 m and `FOLLOWER_STOP - LENGTH - 0.5`
-    = 3.5 m before the cones, and braking much earlier or softer than the follower expects gets
-    it rear-ended, while braking too late hits the cones (the point of case study II).
+    The follower knows where the cones are and does not react to the ego: it brakes optimally
+    (the paper's words), from the start with the constant deceleration that stops its front
+    bumper `FOLLOWER_STOP` m before the cone line, recomputed every control step. So the ego
+    must stop between 0.5 m and `FOLLOWER_STOP - LENGTH - 0.5` = 3.5 m before the cones, and
+    slowing down much earlier or harder than the follower does gets it rear-ended, while
+    braking too late hits the cones (the point of case study II).
     """
 
-    # Straight-line driving and braking are as accurate at 1/120 s as at 1/240 s (the one-step
-    # mismatch `cegis identify` measures is the same) and cost half; cornering is not.
-    physics_dt = 1.0 / 120.0
+    # The base class's 1/240 s physics step: at 1/120 s the braking tyres judder (deceleration
+    # off by up to 5 m/s^2 in a 0.1 s step), for a saving of 0.2 CPU-s per episode.
     FOLLOWER_STOP = LENGTH + 4.0  # m
-    FOLLOWER_DECEL = 4.0  # m/s^2
     CONES = 6
     CAR_BEHIND_CONES = 7.0  # m from the cone line to the broken car's centre
     TRAFFIC_SPACING = 30.0  # m between the cars of the free lanes
@@ -202,9 +199,7 @@ class ConeBlockade(StraightRoad):
         front = follower.pose().x + WHEELBASE + FRONT_OVERHANG
         room = self.cone_x - self.FOLLOWER_STOP - front
         speed = max(follower.speed(), 0.0)
-        needed = speed * speed / (2 * room) if room > 0 else math.inf
-        braking = follower.brake_command > 0 or needed >= self.FOLLOWER_DECEL
-        follower.command(brake=needed if braking else 0.0)
+        follower.command(brake=speed * speed / (2 * room) if room > 0 else math.inf)
 
     def advance(self, duration: float) -> None:
         super().advance(duration)

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from cegis.runtime.expr import (
     Binary,
     Call,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from cegis.runtime.falsify.problems import ChasingCarsProblem
 from cegis.runtime.scenario import Options, Param, ParamSpace, Range
 from cegis.runtime.trace import Trace

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from cegis.runtime.falsify import chasing_cars, synthetic
 from cegis.runtime.falsify.problems import ChasingCarsProblem, SyntheticProblem
 

@@ -4,13 +4,13 @@ whatever the engine or the number of workers."""
 import json
 
 import pytest
+from falsify_helpers import Bowl
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import DaskEngine, LocalEngine, open_engine
 from cegis.runtime.falsify.problems import ChasingCarsProblem
 from cegis.runtime.falsify.store import Store
-from falsify_helpers import Bowl
-
-from cegis.diagnostics import CegisError
 
 
 def rows(samples):

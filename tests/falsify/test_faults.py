@@ -1,10 +1,11 @@
 """A campaign survives episodes that raise, hang or kill their worker: each is retried once,
 recorded as an error, and the other samples are unaffected."""
 
+from falsify_helpers import Faulty, Stuck
+
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import LocalEngine
 from cegis.runtime.falsify.store import Store
-from falsify_helpers import Faulty, Stuck
 
 
 def test_crashing_hanging_and_raising_episodes_are_errors_and_never_stop_it(tmp_path):

@@ -8,10 +8,11 @@ import sys
 import time
 from pathlib import Path
 
+from falsify_helpers import KILL_CONFIG, kill_problem
+
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import LocalEngine
 from cegis.runtime.falsify.store import Store
-from falsify_helpers import KILL_CONFIG, kill_problem
 
 HELPERS = Path(__file__).with_name("falsify_helpers.py")
 CONFIG = CampaignConfig(**KILL_CONFIG)

@@ -7,12 +7,12 @@ import sqlite3
 
 import numpy as np
 import pytest
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.analysis import clopper_pearson, explain, violation_rate, write_csv
 from cegis.runtime.falsify.store import Sample, Store
 from cegis.runtime.scenario import Options, Param, ParamSpace, Range
 from cegis.runtime.trace import Trace
-
-from cegis.diagnostics import CegisError
 
 
 def test_samples_traces_and_config_read_back_exactly(tmp_path):

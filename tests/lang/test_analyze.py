@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+
 from cegis.lang import KEYWORDS, analyze
 
 ROOT = Path(__file__).resolve().parents[2]

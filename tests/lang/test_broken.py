@@ -1,6 +1,7 @@
 """Broken files: each gets exactly one error, with its code and position, and no cascade."""
 
 import pytest
+
 from cegis.lang import analyze
 
 MTL = """\

@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 import pytest
+
 from cegis.lang import KEYWORDS, analyze
 from cegis.lang.codes import CODES
 from cegis.lang.scn import DISTRIBUTIONS

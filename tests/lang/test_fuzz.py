@@ -3,9 +3,10 @@
 import re
 from pathlib import Path
 
-from cegis.lang import analyze, lint_paths
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+from cegis.lang import analyze, lint_paths
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = {

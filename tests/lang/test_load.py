@@ -4,12 +4,12 @@ import math
 from pathlib import Path
 
 import pytest
+
+from cegis.diagnostics import CegisError
 from cegis.lang import load, load_specs, parse_formula
 from cegis.runtime import expr as rx
 from cegis.runtime.mtl import formula as f
 from cegis.runtime.scenario import Normal, Options, Range
-
-from cegis.diagnostics import CegisError
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -95,7 +95,8 @@ def test_braking_scenario(braking):
     ((target, law),) = c.law
     assert target == "brake"
     env = {"p1": 25.0, "p2": 7.0, "v_hat": 12.0}
-    assert rx.evaluate(law, {**env, "d_hat": 20.0}) == pytest.approx(min(144 / 40, 8))
+    # v^2 / (2 (d_hat - 1.5 m)) + 0.3 m/s^2: stop 1.5 m before the cones, and come to rest
+    assert rx.evaluate(law, {**env, "d_hat": 20.0}) == pytest.approx(144 / (2 * 18.5) + 0.3)
     assert rx.evaluate(law, {**env, "d_hat": 30.0}) == pytest.approx(5.0)  # (12 - 7) / 1 s
     assert rx.evaluate(law, {**env, "d_hat": math.inf}) == 0.0
     assert braking.observe == {"d_car": rx.Name("follower.gap")}
@@ -118,7 +119,7 @@ def test_other_distributions_and_disturbance(tmp_path):
     text = text.replace('"../specs/braking.mtl"', '"s.mtl"')
     text = text.replace("gap0      = Range(8, 16) m", "gap0 = Normal(12, 2, 8, 16) m")
     text = text.replace("param car_hue   = Range(0, 1)", "param car_hue   = Options([0, 0.5, 1])")
-    text = text.replace("d' = -v", "d' = -v + [-0.5, 0.5]")
+    text = text.replace("d' = -v + [-0.2, 0.2]", "d' = -v + [-0.5, 0.5]")
     text = text.replace("require no_collision, not_rear_ended", "require ok")
     text = text.replace("require no_collision ", "require ok ")
     (tmp_path / "b.scn").write_text(text)

@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 import pytest
+
 from cegis.lang.units import UNITS, UnitError, dim_text, parse_unit
 
 

@@ -1,12 +1,12 @@
 """The request answers, computed from hand-built Analysis objects (no checker, no client)."""
 
+from lsprotocol import types
+
+from cegis.diagnostics import Diagnostic, Severity, Span
 from cegis.lang.analysis import Analysis, Reference, Symbol
 from cegis.lang.lsp import features
 from cegis.lang.lsp.positions import LineIndex
 from cegis.runtime.registry import registry
-from lsprotocol import types
-
-from cegis.diagnostics import Diagnostic, Severity, Span
 
 SCN = "/w/lane.scn"
 MTL = "/w/lane.mtl"

@@ -5,10 +5,10 @@ import subprocess
 import sys
 
 import pytest
-from cegis.lang.lsp import server
 
 from cegis.cli import main
 from cegis.commands import lsp as command
+from cegis.lang.lsp import server
 
 SERVER = [sys.executable, "-m", "cegis", "lsp"]
 

@@ -1,10 +1,10 @@
 """Position conversion: our 1-based code points <-> LSP's 0-based UTF-16 (or UTF-8/UTF-32)."""
 
 import pytest
-from cegis.lang.lsp.positions import UTF8, UTF16, UTF32, LineIndex, contains, units
 from lsprotocol import types
 
 from cegis.diagnostics import Span
+from cegis.lang.lsp.positions import UTF8, UTF16, UTF32, LineIndex, contains, units
 
 TEXT = 'param x = Range(0, 1) m  # "😀" is one code point, two UTF-16 units\nsignal é : m\n'
 

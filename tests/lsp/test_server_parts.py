@@ -3,12 +3,11 @@
 import io
 import logging
 
+from cegis.diagnostics import Severity
 from cegis.lang import analyze
 from cegis.lang.analysis import Analysis
 from cegis.lang.lsp.server import guarded, path_key, safe_analysis
 from cegis.lang.lsp.stdio import RepairingReader
-
-from cegis.diagnostics import Severity
 
 
 def test_a_failing_handler_answers_empty_and_logs(caplog):

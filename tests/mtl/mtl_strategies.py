@@ -6,6 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from hypothesis import HealthCheck
+from hypothesis import strategies as st
+
 from cegis.runtime.expr import Binary, Call, Name, Num
 from cegis.runtime.mtl.formula import (
     Always,
@@ -23,8 +26,6 @@ from cegis.runtime.mtl.formula import (
     Since,
     Until,
 )
-from hypothesis import HealthCheck
-from hypothesis import strategies as st
 
 # Deterministic runs (fixed examples, no example database written into the tree).
 SETTINGS = {

@@ -3,6 +3,10 @@
 import math
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from mtl_strategies import SETTINGS, formulas, traces
+
 from cegis.runtime.expr import Call, Name, Num
 from cegis.runtime.mtl.explain import explain
 from cegis.runtime.mtl.formula import (
@@ -15,9 +19,6 @@ from cegis.runtime.mtl.formula import (
     to_text,
 )
 from cegis.runtime.mtl.monitor import robustness
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from mtl_strategies import SETTINGS, formulas, traces
 
 D = Predicate(Call("abs", (Name("d"),)), "<=", Num(1.0))
 

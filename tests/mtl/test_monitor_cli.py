@@ -4,10 +4,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cegis.lang import load_specs
-from cegis.runtime.mtl.monitor import robustness
 
 from cegis.cli import main
+from cegis.lang import load_specs
+from cegis.runtime.mtl.monitor import robustness
 
 LANE = str(Path(__file__).resolve().parents[2] / "specs" / "lane.mtl")
 

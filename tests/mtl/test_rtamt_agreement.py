@@ -4,8 +4,6 @@ import logging
 
 import numpy as np
 import pytest
-from cegis.runtime.mtl.formula import to_text
-from cegis.runtime.mtl.monitor import robustness
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mtl_strategies import (
@@ -16,6 +14,9 @@ from mtl_strategies import (
     rtamt_text,
     traces,
 )
+
+from cegis.runtime.mtl.formula import to_text
+from cegis.runtime.mtl.monitor import robustness
 
 logging.getLogger().setLevel(logging.ERROR)  # RTAMT warns about undeclared-variable lookups
 

@@ -4,6 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from mtl_strategies import SETTINGS, formulas, reference_robustness, traces
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import Name, Num
 from cegis.runtime.mtl.formula import (
     Always,
@@ -22,11 +27,6 @@ from cegis.runtime.mtl.formula import (
 from cegis.runtime.mtl.monitor import evaluate_specs, robustness
 from cegis.runtime.mtl.samples import interval_samples
 from cegis.runtime.trace import PerceptionTrace, Trace
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from mtl_strategies import SETTINGS, formulas, reference_robustness, traces
-
-from cegis.diagnostics import CegisError
 
 X = {"x": np.array([1.0, -2.0, 3.0, 0.0, 5.0])}
 P = Predicate(Name("x"), ">=", Num(0))

@@ -6,6 +6,11 @@ import math
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from mtl_strategies import SETTINGS, formulas, plateau_signal
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.expr import Call, Name, Num
 from cegis.runtime.mtl import torch_monitor
 from cegis.runtime.mtl.formula import (
@@ -25,11 +30,6 @@ from cegis.runtime.mtl.formula import (
     to_text,
 )
 from cegis.runtime.mtl.monitor import robustness
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from mtl_strategies import SETTINGS, formulas, plateau_signal
-
-from cegis.diagnostics import CegisError
 
 X = Predicate(Name("x"), ">=", Num(0.0))
 Y = Predicate(Name("y"), "<=", Num(0.5))

@@ -92,12 +92,13 @@ def lane_scenario(options: dict | None = None) -> Scenario:
             },
             initial={"d": _n("d0"), "theta": _n("theta0"), "v": _n("v0")},
             dynamics=(
-                Dynamics("d", Binary("*", _n("v"), Call("sin", (_n("theta"),)))),
+                Dynamics("d", Binary("*", _n("v"), Call("sin", (_n("theta"),))), (-0.45, 0.45)),
                 Dynamics(
                     "theta",
                     Binary("*", Binary("/", _n("v"), Num(2.5)), Call("tan", (_n("steer"),))),
+                    (-3.25, 3.25),
                 ),
-                Dynamics("v", Num(0.0)),
+                Dynamics("v", Num(0.0), (-18.0, 15.0)),
             ),
             perceive=(
                 PerceptionRelation("d_hat", _n("d"), ("d", "theta")),
@@ -119,12 +120,17 @@ def braking_scenario(options: dict | None = None) -> Scenario:
         "not_rear_ended", Always(Predicate(_n("d_car"), ">=", Num(0.5)), Interval())
     )
     d_hat, v_hat = _n("d_hat"), _n("v_hat")
+    room = Call("max", (Binary("-", d_hat, Num(1.5)), Num(0.1)))
     law = IfElse(
         Compare("<=", d_hat, _n("p1")),
         Call(
             "min",
             (
-                Binary("/", Binary("^", v_hat, Num(2)), Binary("*", Num(2), d_hat)),
+                Binary(
+                    "+",
+                    Binary("/", Binary("^", v_hat, Num(2)), Binary("*", Num(2), room)),
+                    Num(0.3),
+                ),
                 Num(8.0),
             ),
         ),
@@ -176,10 +182,11 @@ def braking_scenario(options: dict | None = None) -> Scenario:
             alpha={"d": _n("blockade.distance"), "v": _n("ego.speed")},
             initial={"d": _n("d0"), "v": _n("v0")},
             dynamics=(
-                Dynamics("d", Binary("-", Num(0), _n("v"))),
+                Dynamics("d", Binary("-", Num(0), _n("v")), (-0.2, 0.2)),
                 Dynamics(
                     "v",
                     IfElse(Compare(">", _n("v"), Num(0)), Binary("-", Num(0), _n("brake")), Num(0)),
+                    (-2.2, 2.2),
                 ),
             ),
             perceive=(

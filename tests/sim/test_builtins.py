@@ -4,13 +4,13 @@ code it names)."""
 import math
 
 import pytest
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.builtins import BUILTINS
 from cegis.runtime.registry import load_factory
 from cegis.runtime.sim import client
 from cegis.runtime.sim.perception.base import PerceptionModule, Sensors
 from cegis.runtime.sim.world import AgentSetup
-
-from cegis.diagnostics import CegisError
 
 AGENTS = {
     "Car": AgentSetup("ego", "Car", {"lane": 0, "speed": 5.0}),

@@ -4,6 +4,7 @@ depend on the scene, and a deterministic training run."""
 import math
 
 import numpy as np
+
 from cegis.runtime.sim.camera import CameraSpec
 from cegis.runtime.sim.perception.cone_detector import ConeModel, shipped_model
 from cegis.runtime.sim.perception.cone_training import blockade_world, place_ego, train

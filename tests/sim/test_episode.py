@@ -5,11 +5,11 @@ import multiprocessing
 
 import numpy as np
 import pytest
-from cegis.runtime.sim import client
-from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 from sim_scenarios import braking_scenario, lane_scenario, short_lane_trace
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.sim import client
+from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 
 SMALL = EpisodeOptions(camera_size=(64, 48), horizon=1.0)
 

@@ -3,9 +3,10 @@
 import dataclasses
 
 import pytest
+from sim_scenarios import braking_scenario
+
 from cegis.runtime.sim.episode import EpisodeOptions
 from cegis.runtime.sim.identify import identify, sample_traces, summarize
-from sim_scenarios import braking_scenario
 
 SHORT = EpisodeOptions(camera_size=(64, 48), horizon=3.0)
 
@@ -32,7 +33,7 @@ def test_braking_dynamics_match_the_simulator_closely(traces):
     assert d.p99_error < 0.05
     low, high = d.needed
     assert low <= 0 <= high and max(-low, high) < 0.6
-    assert v.max_error < 1.0  # m/s in one step: the brakes act with a short lag
+    assert v.max_error < 0.25  # m/s in one step: the brakes realise the command at once
 
 
 def test_declared_bounds_are_checked_against_fresh_samples(traces):

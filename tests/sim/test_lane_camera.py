@@ -1,6 +1,7 @@
 """The classical lane detector: accurate near the lane centre, failing far from it."""
 
 import numpy as np
+
 from cegis.runtime.sim.perception.lane_calibration import calibrate, error_grid
 
 

@@ -101,10 +101,18 @@ def test_gif_records_the_camera(tmp_path, capsys):
 
 def test_identify_reports_each_state_and_checks_declared_bounds(tmp_path, capsys):
     path = _short_lane(tmp_path)
-    assert main(["identify", str(path), "--episodes", "2", "--json"]) == 1  # nothing declared
+    assert main(["identify", str(path), "--episodes", "2", "--json"]) == 0  # shipped bounds
     record = json.loads(capsys.readouterr().out)
-    assert record["transitions"] == 40
+    assert record["transitions"] + record["excluded_transitions"] == 40
+    assert record["region"] == "safe set of phi_M: (abs(d) <= 1)"
     assert set(record["states"]) == {"d", "theta", "v"}
     for state in record["states"].values():
         low, high = state["needed_disturbance"]
         assert low <= 0 <= high and state["max_error"] >= state["p99_error"] >= 0
+        assert state["declared_disturbance"] is not None and state["outside_declared"] == 0
+    unbounded = path.read_text().replace("+ [-3.25, 3.25]", "")
+    path.write_text(unbounded)
+    assert main(["identify", str(path), "--episodes", "2", "--region", "all", "--json"]) == 1
+    record = json.loads(capsys.readouterr().out)
+    assert record["region"] == "everywhere" and record["excluded_transitions"] == 0
+    assert record["states"]["theta"]["declared_disturbance"] is None

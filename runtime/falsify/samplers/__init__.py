@@ -9,14 +9,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.samplers.annealing import AnnealingSampler
 from cegis.runtime.falsify.samplers.base import Assignment, Sampler
 from cegis.runtime.falsify.samplers.bayesian import BayesianSampler
 from cegis.runtime.falsify.samplers.cross_entropy import CrossEntropySampler
 from cegis.runtime.falsify.samplers.sequences import HaltonSampler, RandomSampler, SobolSampler
 from cegis.runtime.scenario import ParamSpace
-
-from cegis.diagnostics import CegisError
 
 SAMPLERS: dict[str, type[Sampler]] = {
     "random": RandomSampler,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from cegis.runtime.falsify.samplers.base import Sampler
 from cegis.runtime.scenario import ParamSpace
 

@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import ClassVar
 
 import numpy as np
+
 from cegis.runtime.falsify.encoding import CubeEncoding
 from cegis.runtime.scenario import ParamSpace, Value
 

@@ -6,13 +6,14 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from cegis.runtime.falsify.samplers.base import Sampler
-from cegis.runtime.scenario import ParamSpace
 from scipy.stats import norm, qmc
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 from threadpoolctl import threadpool_limits
+
+from cegis.runtime.falsify.samplers.base import Sampler
+from cegis.runtime.scenario import ParamSpace
 
 
 class BayesianSampler(Sampler):

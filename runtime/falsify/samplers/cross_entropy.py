@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from cegis.runtime.falsify.samplers.base import Sampler
 from cegis.runtime.scenario import ParamSpace
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from cegis.runtime.falsify.samplers.base import Sampler
 from scipy.stats import qmc
+
+from cegis.runtime.falsify.samplers.base import Sampler
 
 
 class RandomSampler(Sampler):

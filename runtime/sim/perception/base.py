@@ -12,9 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from cegis.runtime.sim.camera import CameraSpec, Frame
-
 from cegis.diagnostics import CegisError
+from cegis.runtime.sim.camera import CameraSpec, Frame
 
 
 @dataclass(frozen=True)

@@ -20,10 +20,10 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from cegis.runtime.sim.camera import CameraSpec
-from cegis.runtime.sim.perception.base import CameraModule, Sensors
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.sim.camera import CameraSpec
+from cegis.runtime.sim.perception.base import CameraModule, Sensors
 
 WEIGHTS = "cone_detector.pt"
 MIN_PIXELS = 3  # fewer detected pixels than this is no detection
@@ -43,6 +43,7 @@ class ConeModel:
     def box(self, rgb: np.ndarray) -> tuple[int, int, int, int] | None:
         """(top, left, bottom, right) of the detected cone pixels, or None."""
         import torch
+
         from cegis.runtime.sim.perception.cone_net import to_tensor
 
         with torch.no_grad():
@@ -84,6 +85,7 @@ class ConeModel:
     @classmethod
     def load(cls, path: Path | None = None) -> ConeModel:
         import torch
+
         from cegis.runtime.sim.perception.cone_net import ConeNet
 
         source = path or resources.files("cegis.runtime.sim").joinpath("weights", WEIGHTS)

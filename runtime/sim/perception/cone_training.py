@@ -12,14 +12,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+from cegis.diagnostics import CegisError
 from cegis.runtime.sim import client
 from cegis.runtime.sim.camera import CameraSpec
 from cegis.runtime.sim.perception.cone_detector import MIN_BOX_HEIGHT, ConeModel
 from cegis.runtime.sim.vehicle import FRONT_OVERHANG, WHEELBASE
 from cegis.runtime.sim.world import AgentSetup
 from cegis.runtime.sim.worlds import ConeBlockade
-
-from cegis.diagnostics import CegisError
 
 FRAMES_PER_WORLD = 4
 DISTANCE = (2.0, 70.0)
@@ -114,6 +114,7 @@ def train(
 ) -> ConeModel:
     """Render `frames` frames, train the network on them, fit the distance; deterministic."""
     import torch
+
     from cegis.runtime.sim.perception.cone_net import CHANNELS, ConeNet, to_tensor
 
     camera = camera or CameraSpec(width=128, height=96)

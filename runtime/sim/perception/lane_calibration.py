@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
+
 from cegis.runtime.sim import client
 from cegis.runtime.sim.camera import CameraSpec
 from cegis.runtime.sim.perception.lane_camera import Calibration, LaneFeatures, detect

@@ -22,10 +22,10 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from cegis.runtime.sim.camera import CameraSpec, Frame
-from cegis.runtime.sim.perception.base import CameraModule, Sensors
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.sim.camera import CameraSpec, Frame
+from cegis.runtime.sim.perception.base import CameraModule, Sensors
 
 WEIGHTS = "lane_camera.json"
 MIN_POINTS = 4  # rows needed to fit a boundary line

@@ -6,6 +6,7 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
+
 from cegis.runtime.sim.perception.base import CameraModule, Sensors
 
 

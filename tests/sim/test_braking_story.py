@@ -1,0 +1,40 @@
+"""Case study II as the paper tells it, on the shipped scenarios/braking.scn: the final controller
+(p1 = 16.5 m, p2 = 7.6 m/s) stops safely in front of the cones without being rear-ended, while
+the first synthesized one (p1 = 25 m, p2 = 7.02 m/s), fooled by a broken car of the cones'
+colour, brakes early and is rear-ended."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cegis.lang import load
+from cegis.runtime.sim.episode import run_episode
+
+SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "braking.scn"
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load(SCENARIO)
+
+
+def _episode(scenario, car_hue: float, gains: dict[str, float]):
+    params = scenario.params.defaults()
+    params["car_hue"] = car_hue
+    return run_episode(scenario, params, gains)
+
+
+def test_the_final_controller_stops_between_the_cones_and_the_follower(scenario):
+    trace = _episode(scenario, 0.6, {"p1": 16.5, "p2": 7.6})
+    d, v, gap = trace.signals["d"], trace.signals["v"], trace.signals["d_car"]
+    assert d.min() >= 0.5 and gap.min() >= 0.5  # no_collision and not_rear_ended
+    assert 0.5 <= d[-1] <= 3.5  # where the follower expects the ego to stop
+    last = slice(-20, None)  # the last 2 s: at rest, and the car holds still
+    assert np.abs(v[last]).max() < 0.05 and np.ptp(d[last]) < 0.02
+
+
+def test_the_first_controller_is_rear_ended_with_an_orange_broken_car(scenario):
+    trace = _episode(scenario, 0.07, {"p1": 25.0, "p2": 7.02})
+    assert trace.signals["d"].min() >= 0.5  # it does stop before the cones...
+    assert trace.signals["d_car"].min() < 0.5  # ...but far too early for the follower
