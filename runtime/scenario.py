@@ -85,16 +85,7 @@ class Param:
                     return option
             shown = ", ".join(self.show(v) for v in d.values)
             raise CegisError(f"parameter {self.name}: {self.show(value)} is not one of {shown}")
-        if isinstance(value, str) or not math.isfinite(float(value)):
-            raise CegisError(f"parameter {self.name}: {value!r} is not a finite number")
-        low, high = d.low, d.high
-        tolerance = 1e-9 * max(1.0, abs(low), abs(high))
-        if not low - tolerance <= float(value) <= high + tolerance:
-            raise CegisError(
-                f"parameter {self.name}: {self.show(value)} is outside "
-                f"[{self.show(low)}, {self.show(high)}]"
-            )
-        return float(value)
+        return _within(f"parameter {self.name}", value, d.low, d.high, self.show)
 
     def from_unit(self, value: float) -> float:
         return value * self.scale
@@ -107,6 +98,16 @@ class Param:
             return repr(value)
         text = f"{self.to_unit(float(value)):g}"
         return f"{text} {self.unit}" if self.unit else text
+
+
+def _within(what: str, value: Value, low: float, high: float, show) -> float:
+    """`value` as a float if it is a finite number in [low, high] (to rounding), else why not."""
+    if isinstance(value, str) or not math.isfinite(float(value)):
+        raise CegisError(f"{what}: {value!r} is not a finite number")
+    tolerance = 1e-9 * max(1.0, abs(low), abs(high))
+    if not low - tolerance <= float(value) <= high + tolerance:
+        raise CegisError(f"{what}: {show(value)} is outside [{show(low)}, {show(high)}]")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,14 @@ class ControllerParam:
     initial: float
     unit: str = ""
     scale: float = 1.0
+
+    def check(self, value: float) -> float:
+        """`value` (SI) if it lies in the parameter's bounds, else a CegisError saying why."""
+        return _within(f"controller parameter {self.name}", value, self.low, self.high, self.show)
+
+    def show(self, value: float) -> str:
+        text = f"{value / self.scale:g}"
+        return f"{text} {self.unit}" if self.unit else text
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ table) and DIR/falsification.json (the summary). Exit 0: no counterexample, 1: s
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
@@ -57,11 +56,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.commands.values import parse_controller
     from cegis.runtime.falsify.campaign import CampaignConfig
     from cegis.runtime.falsify.run import Execution, falsify
 
     scenario = _load(args.scenario)
-    controller = parse_controller(scenario, args.controller)
+    controller = parse_controller(scenario, [args.controller] if args.controller else [])
     settings = scenario.falsify
     config = CampaignConfig(
         sampler=args.sampler or settings.sampler,
@@ -88,38 +88,6 @@ def _load(path: str) -> Any:
     from cegis.lang import load
 
     return load(path)
-
-
-def parse_controller(scenario: Any, text: str) -> dict[str, float]:
-    """`p1=V,p2=V` (declared units) -> checked SI values for every controller parameter."""
-    template = scenario.controller
-    by_name = {p.name: p for p in template.params}
-    values = template.initial()
-    for item in filter(None, (part.strip() for part in text.split(","))):
-        name, sep, raw = item.partition("=")
-        name = name.strip()
-        if not sep:
-            raise CegisError(f"--controller: {item!r} is not NAME=VALUE")
-        if name not in by_name:
-            known = ", ".join(template.param_names) or "none"
-            raise CegisError(
-                f"--controller: controller {template.name} has no parameter {name!r} ({known})"
-            )
-        param = by_name[name]
-        try:
-            shown = float(raw)
-        except ValueError:
-            raise CegisError(f"--controller: {name}={raw.strip()!r} is not a number") from None
-        value = shown * param.scale
-        tolerance = 1e-9 * max(1.0, abs(param.low), abs(param.high))
-        if not math.isfinite(value) or not param.low - tolerance <= value <= param.high + tolerance:
-            unit = f" {param.unit}" if param.unit else ""
-            raise CegisError(
-                f"--controller: {name} = {shown:g}{unit} is outside "
-                f"[{param.low / param.scale:g}, {param.high / param.scale:g}]{unit}"
-            )
-        values[name] = value
-    return values
 
 
 def _camera(text: str | None) -> tuple[int, int] | None:

@@ -36,6 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.commands.values import parse_controller, parse_params
     from cegis.lang import load
     from cegis.runtime.mtl.monitor import evaluate_specs
     from cegis.runtime.sim.episode import EpisodeOptions, run_episode
@@ -71,49 +72,6 @@ def run(args: argparse.Namespace) -> int:
     return 0 if all(value >= 0 for value in robustness.values()) else 1
 
 
-def parse_params(scenario, items: list[str]) -> dict:
-    """NAME=VALUE items -> SI values (numbers in the declared unit, or an option's name)."""
-    values = {}
-    for item in items:
-        name, value = _split(item, "--param")
-        param = scenario.params[name]
-        if param.categorical and not _is_number(value):
-            values[name] = value
-        elif not _is_number(value):
-            raise CegisError(f"--param {item}: {value!r} is not a number")
-        else:
-            values[name] = param.from_unit(float(value))
-    return values
-
-
-def parse_controller(scenario, items: list[str]) -> dict[str, float]:
-    """p1=V,p2=V items -> SI values, checked against the template's bounds."""
-    template = scenario.controller
-    known = {p.name: p for p in template.params}
-    values: dict[str, float] = {}
-    for group in items:
-        for item in filter(None, (part.strip() for part in group.split(","))):
-            name, value = _split(item, "--controller")
-            if name not in known:
-                names = ", ".join(known) or "none"
-                raise CegisError(
-                    f"--controller: {template.name} has no parameter {name!r} ({names})"
-                )
-            if not _is_number(value):
-                raise CegisError(f"--controller {item}: {value!r} is not a number")
-            param = known[name]
-            si = float(value) * param.scale
-            tolerance = 1e-9 * max(1.0, abs(param.low), abs(param.high))
-            if not param.low - tolerance <= si <= param.high + tolerance:
-                unit = f" {param.unit}" if param.unit else ""
-                raise CegisError(
-                    f"--controller {item}: outside [{param.low / param.scale:g}, "
-                    f"{param.high / param.scale:g}]{unit}"
-                )
-            values[name] = si
-    return values
-
-
 def write_gif(path: str, frames: list, step: float) -> None:
     """The recorded camera frames as an animated GIF at the scenario's rate (2x enlarged)."""
     from PIL import Image
@@ -129,20 +87,6 @@ def write_gif(path: str, frames: list, step: float) -> None:
         )
     except OSError as error:
         raise CegisError(f"--gif: cannot write {path}: {error}") from error
-
-
-def _split(item: str, flag: str) -> tuple[str, str]:
-    name, sep, value = item.partition("=")
-    if not sep or not name.strip() or not value.strip():
-        raise CegisError(f"{flag} {item!r}: expected NAME=VALUE")
-    return name.strip(), value.strip()
-
-
-def _is_number(text: str) -> bool:
-    try:
-        return math.isfinite(float(text))
-    except ValueError:
-        return False
 
 
 def _in_unit(param, value):

@@ -70,7 +70,7 @@ def test_a_campaign_writes_its_summary_table_and_store_and_resumes(scenario, tmp
     ("args", "message"),
     [
         (["--controller", "p3=1"], "has no parameter 'p3' (p1, p2)"),
-        (["--controller", "p1=2"], "p1 = 2 is outside [-6, 0]"),
+        (["--controller", "p1=2"], "controller parameter p1: 2 is outside [-6, 0]"),
         (["--controller", "p1"], "'p1' is not NAME=VALUE"),
         (["--controller", "p1=abc"], "p1='abc' is not a number"),
         (["--sampler", "bo"], "unknown sampler 'bo'"),

@@ -76,9 +76,9 @@ def test_a_violation_exits_1(tmp_path, capsys):
     [
         (["--param", "d0=0.5"], "parameter d0: 0.5 m is outside [-0.4 m, 0.4 m]"),
         (["--param", "wind=3"], "unknown parameter 'wind'"),
-        (["--param", "v0"], "expected NAME=VALUE"),
+        (["--param", "v0"], "is not NAME=VALUE"),
         (["--param", "v0=fast"], "'fast' is not a number"),
-        (["--controller", "p1=1"], "--controller p1=1: outside [-6, 0]"),
+        (["--controller", "p1=1"], "controller parameter p1: 1 is outside [-6, 0]"),
         (["--controller", "p9=1"], "has no parameter 'p9'"),
     ],
 )

@@ -1,0 +1,59 @@
+"""Parameter and controller values given on the command line (`NAME=VALUE`, declared units)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.scenario import Scenario, Value
+
+
+def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:
+    """`--param NAME=VALUE` items -> SI values (a number in the declared unit, or an option)."""
+    values: dict[str, Value] = {}
+    for item in items:
+        name, raw = _split(item, "--param")
+        param = scenario.params[name]
+        if param.categorical and not _is_number(raw):
+            values[name] = raw
+        elif not _is_number(raw):
+            raise CegisError(f"--param: {name}={raw!r} is not a number")
+        else:
+            values[name] = param.from_unit(float(raw))
+    return values
+
+
+def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, float]:
+    """`p1=V,p2=V` groups (declared units) -> checked SI values of every controller parameter;
+    the ones not given keep their initial values."""
+    template = scenario.controller
+    known = {p.name: p for p in template.params}
+    values = template.initial()
+    for group in items:
+        for item in filter(None, (part.strip() for part in group.split(","))):
+            name, raw = _split(item, "--controller")
+            if name not in known:
+                names = ", ".join(known) or "none"
+                raise CegisError(
+                    f"--controller: controller {template.name} has no parameter {name!r} ({names})"
+                )
+            if not _is_number(raw):
+                raise CegisError(f"--controller: {name}={raw!r} is not a number")
+            param = known[name]
+            values[name] = param.check(float(raw) * param.scale)
+    return values
+
+
+def _split(item: str, flag: str) -> tuple[str, str]:
+    name, sep, raw = item.partition("=")
+    if not sep or not name.strip() or not raw.strip():
+        raise CegisError(f"{flag}: {item!r} is not NAME=VALUE")
+    return name.strip(), raw.strip()
+
+
+def _is_number(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
