@@ -31,15 +31,16 @@ def _scenario(name: str):
 
 def episode_cpu(name: str, episodes: int, seed: int) -> list[float]:
     """CPU seconds of `episodes` episodes with random parameters (initial controller)."""
+    from cegis.runtime.falsify.encoding import CubeEncoding
     from cegis.runtime.sim.episode import run_episode
-    from cegis.runtime.sim.sampling import sample_params
 
     scenario = _scenario(name)
     rng = np.random.default_rng(seed)
+    encoding = CubeEncoding(scenario.params)
     run_episode(scenario, scenario.params.defaults(), {})  # warm-up: imports, weights
     times = []
     for _ in range(episodes):
-        params = sample_params(scenario.params, rng)
+        params = scenario.params.complete(encoding.decode(rng.random(encoding.dim)))
         start = time.process_time()
         run_episode(scenario, params, {})
         times.append(time.process_time() - start)

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cegis.runtime.expr import evaluate, free_names
+from cegis.runtime.expr import Compare, evaluate, free_names
+from cegis.runtime.falsify.encoding import CubeEncoding
 from cegis.runtime.mtl.formula import (
     UNBOUNDED,
     Always,
@@ -33,7 +34,6 @@ from cegis.runtime.mtl.formula import (
 from cegis.runtime.mtl.formula import to_text as formula_text
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
-from cegis.runtime.sim.sampling import sample_params
 from cegis.runtime.trace import Trace
 
 _RK4_SUBSTEPS = 4
@@ -95,9 +95,11 @@ def sample_traces(
     """`episodes` simulator traces with random parameters and controller gains (uniform in
     their bounds, or the template's initial values)."""
     rng = np.random.default_rng(seed)
+    encoding = CubeEncoding(scenario.params)
     traces = []
     for i in range(episodes):
-        params = sample_params(scenario.params, rng)
+        # A uniform point of the cube is a draw from the declared distributions.
+        params = scenario.params.complete(encoding.decode(rng.random(encoding.dim)))
         gains = {p.name: float(rng.uniform(p.low, p.high)) for p in scenario.controller.params}
         if not random_gains:
             gains = scenario.controller.initial()
@@ -136,23 +138,12 @@ def _is_state_formula(formula: Formula, states: set[str]) -> bool:
     return False
 
 
-_COMPARE = {
-    "<": np.less,
-    "<=": np.less_equal,
-    ">": np.greater,
-    ">=": np.greater_equal,
-    "==": np.equal,
-    "!=": np.not_equal,
-}
-
-
 def _holds(formula: Formula, env: Mapping[str, np.ndarray]) -> np.ndarray:
     """Pointwise truth of a state formula over the samples in `env`."""
     if isinstance(formula, Const):
         return np.full(len(next(iter(env.values()))), formula.value)
     if isinstance(formula, Predicate):
-        left, right = evaluate(formula.left, env), evaluate(formula.right, env)
-        return np.asarray(_COMPARE[formula.op](left, right))
+        return np.asarray(evaluate(Compare(formula.op, formula.left, formula.right), env))
     if isinstance(formula, Not):
         return ~_holds(formula.arg, env)
     combine = np.logical_and if isinstance(formula, And) else np.logical_or
