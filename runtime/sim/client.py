@@ -52,7 +52,13 @@ def reset(time_step: float) -> int:
     cid = client()
     p.resetSimulation(physicsClientId=cid)
     p.setGravity(0, 0, -9.81, physicsClientId=cid)
+    # 10 solver iterations, Bullet's own default (PyBullet's is 50): the cars' braking and
+    # cornering are as accurate (measured), and a car held by its brakes costs a fifth.
     p.setPhysicsEngineParameter(
-        fixedTimeStep=time_step, numSubSteps=1, deterministicOverlappingPairs=1, physicsClientId=cid
+        fixedTimeStep=time_step,
+        numSubSteps=1,
+        numSolverIterations=10,
+        deterministicOverlappingPairs=1,
+        physicsClientId=cid,
     )
     return cid

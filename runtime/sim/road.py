@@ -1,8 +1,9 @@
-"""A straight multi-lane road along +x: gray asphalt, grass, and painted markings the camera sees.
+"""A straight multi-lane road along +x: gray asphalt with paved shoulders and painted markings
+the camera sees.
 
 Lanes are numbered from the right (lane 0) when driving along +x (left is +y): the road's right
-edge is y = 0, so lane k's centre is y = (k + 0.5) * lane_width. Markings are thin white visual
-boxes: solid edge lines and dashed lines between lanes. Only the ground has a collision shape.
+edge is y = 0, so lane k's centre is y = (k + 0.5) * lane_width. Markings are thin white
+rectangles: solid edge lines and dashed lines between lanes. Only the ground collides.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ DASH, GAP = 4.0, 2.0  # m, the dashed lines between lanes (short gaps: a low cam
 # only a few metres of road per image row)
 GROUND_GROUP = 1  # collision group of the ground (cars collide with it, not with each other)
 SHOULDER = 20.0  # m of paved shoulder on each side
-_MAX_SHAPES = 16  # createVisualShapeArray crashes past 16 shapes
+SOLID_PIECE = 10.0  # m: solid lines are painted in pieces (TinyRenderer clips a long triangle
+# that reaches behind the camera slowly)
 
 
 @dataclass(frozen=True)
@@ -39,48 +41,55 @@ class Road:
         return (lane + 0.5) * self.lane_width
 
     def build(self, cid: int) -> None:
-        """Add the ground, asphalt, grass and markings to the current world."""
+        """Add the ground (collision plane, seen as the asphalt slab) and the markings."""
         p = pybullet()
-        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
-        ground = p.createMultiBody(0, plane, physicsClientId=cid)
-        p.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=cid)
-        p.setCollisionFilterGroupMask(ground, -1, GROUND_GROUP, 0xFFFF, physicsClientId=cid)
-        p.changeVisualShape(ground, -1, rgbaColor=(0, 0, 0, 0), physicsClientId=cid)
         length = self.end - self.start
         middle = (self.start + self.end) / 2
         gray = min(self.asphalt * self.light, 1.0)
-        # One slab: asphalt with wide shoulders (a second, grass slab would double the fill cost).
-        shoulders = 2 * SHOULDER + self.width
-        self._slab(cid, middle, self.width / 2, length, shoulders, 0.001, (gray, gray, gray, 1))
-        boxes = [(middle, 0.0, length), (middle, self.width, length)]
+        # The plane collides; the camera sees only the slab: asphalt with wide shoulders. An
+        # extra visible layer (the plane's own shape, a grass slab) would double the fill cost.
+        slab = p.createVisualShape(
+            p.GEOM_BOX,
+            halfExtents=(length / 2, (2 * SHOULDER + self.width) / 2, 0.0005),
+            rgbaColor=(gray, gray, gray, 1),
+            visualFramePosition=(0, 0, 0.001),
+            physicsClientId=cid,
+        )
+        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
+        ground = p.createMultiBody(0, plane, slab, (middle, self.width / 2, 0), physicsClientId=cid)
+        p.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=cid)
+        p.setCollisionFilterGroupMask(ground, -1, GROUND_GROUP, 0xFFFF, physicsClientId=cid)
+        pieces = []  # (x start, x end, y) of every painted rectangle
+        for y in (0.0, self.width):
+            x = self.start
+            while x < self.end:
+                pieces.append((x, min(x + SOLID_PIECE, self.end), y))
+                x += SOLID_PIECE
         for k in range(1, self.lanes):
             x = self.start
             while x + DASH <= self.end:
-                boxes.append((x + DASH / 2, k * self.lane_width, DASH))
+                pieces.append((x, x + DASH, k * self.lane_width))
                 x += DASH + GAP
-        for i in range(0, len(boxes), _MAX_SHAPES):
-            self._paint(cid, boxes[i : i + _MAX_SHAPES], self.light)
+        self._paint(cid, pieces, min(0.94 * self.light, 1.0))
 
     @staticmethod
-    def _slab(cid: int, x: float, y: float, length: float, width: float, z: float, rgba) -> None:
+    def _paint(cid: int, pieces: list[tuple[float, float, float]], white: float) -> None:
+        """All markings as one flat mesh of rectangles (one body: TinyRenderer's cost grows with
+        bodies and with triangles, not with the paint's area)."""
         p = pybullet()
+        vertices, indices = [], []
+        half = PAINT_WIDTH / 2
+        for x0, x1, y in pieces:
+            first = len(vertices)
+            vertices += [(x0, y - half, 0.002), (x1, y - half, 0.002)]
+            vertices += [(x1, y + half, 0.002), (x0, y + half, 0.002)]
+            indices += [first, first + 1, first + 2, first, first + 2, first + 3]
         shape = p.createVisualShape(
-            p.GEOM_BOX,
-            halfExtents=(length / 2, width / 2, 0.0005),
-            rgbaColor=rgba,
-            physicsClientId=cid,
-        )
-        p.createMultiBody(0, -1, shape, (x, y, z), physicsClientId=cid)
-
-    @staticmethod
-    def _paint(cid: int, boxes: list[tuple[float, float, float]], light: float) -> None:
-        p = pybullet()
-        n = len(boxes)
-        shape = p.createVisualShapeArray(
-            [p.GEOM_BOX] * n,
-            halfExtents=[(length / 2, PAINT_WIDTH / 2, 0.0005) for _, _, length in boxes],
-            visualFramePositions=[(x, y, 0.002) for x, y, _ in boxes],
-            rgbaColors=[(*[min(0.94 * light, 1.0)] * 3, 1)] * n,
+            p.GEOM_MESH,
+            vertices=vertices,
+            indices=indices,
+            normals=[(0, 0, 1)] * len(vertices),
+            rgbaColor=(white, white, white, 1),
             physicsClientId=cid,
         )
         p.createMultiBody(0, -1, shape, (0, 0, 0), physicsClientId=cid)

@@ -1,4 +1,5 @@
-"""Full-size cars: PyBullet's racecar scaled to a 2.5 m wheelbase, with real mass and motors.
+"""Full-size cars: PyBullet's racecar (car.urdf: its links without the sensors) scaled to a 2.5 m
+wheelbase, with real mass and motors.
 
 A `Car` is driven only through its actuators, which track their commands within a few physics
 steps, as a production car's do: `steer` sets the front steering hinges (position control, at
@@ -11,14 +12,12 @@ observable come from PyBullet's physics, never from a kinematic model.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
-
-import pybullet_data
+from importlib import resources
 
 from cegis.runtime.sim.client import pybullet
 
-RACECAR_WHEELBASE = 0.325  # m, in racecar.urdf
+RACECAR_WHEELBASE = 0.325  # m, in racecar.urdf and car.urdf
 WHEELBASE = 2.5  # m, the full-size car
 SCALE = WHEELBASE / RACECAR_WHEELBASE
 WHEEL_RADIUS = 0.05 * SCALE
@@ -60,9 +59,9 @@ class Pose:
 def load_body(cid: int, pose: Pose, fixed: bool = False) -> int:
     """A full-size racecar body at `pose` (a fixed one for parked cars and scripted traffic)."""
     p = pybullet()
-    path = os.path.join(pybullet_data.getDataPath(), "racecar", "racecar.urdf")
+    path = resources.files("cegis.runtime.sim").joinpath("car.urdf")
     return p.loadURDF(
-        path,
+        str(path),
         (pose.x, pose.y, 0.0),
         p.getQuaternionFromEuler((0, 0, pose.yaw)),
         useFixedBase=fixed,
@@ -110,6 +109,8 @@ class Car:
         self._hold_error = 0.0  # m/s, the speed hold's integral term
         self._hold_push = 0.0  # m/s, its proportional term
         self._drag = 0.0  # m/s^2, the rolling drag at the current speed
+        self._sent_wheels: tuple | None = None  # the wheel motors' last settings
+        self._sent_curvature: float | None = None  # the steering's last setting
         for joint in range(p.getNumJoints(self.body, physicsClientId=cid)):
             p.setJointMotorControl2(
                 self.body, joint, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=cid
@@ -126,6 +127,7 @@ class Car:
         for joint in _WHEELS:
             p.resetJointState(self.body, joint, 0.0, speed / WHEEL_RADIUS, physicsClientId=self.cid)
         self.reference_speed = speed
+        self._sent_wheels = None  # resetJointState may have touched the wheel motors
         self._drive()
 
     def _scale_dynamics(self) -> None:
@@ -168,8 +170,17 @@ class Car:
         # Damping is a property of the whole body, set on its base alone: given with a link's
         # mass, PyBullet would put that mass on the base. Its default would act as a drag of
         # about 0.5 m/s^2 at 12 m/s.
+        # Sleeping: a car that has stood still for a while (Bullet's 2 s) is left out of the
+        # physics until something wakes it. A stopped car stays stopped (the speed hold's
+        # reference drops to 0 when it brakes), and the held brakes would otherwise cost the
+        # solver its full iteration count at every step.
         p.changeDynamics(
-            self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=self.cid
+            self.body,
+            -1,
+            linearDamping=0.0,
+            angularDamping=0.0,
+            activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+            physicsClientId=self.cid,
         )
 
     def command(self, steer: float = 0.0, brake: float = 0.0) -> None:
@@ -209,23 +220,30 @@ class Car:
             spread = TRACK / 2 * curvature  # a differential: the inner wheel turns slower
             targets = [wheel_speed * (1 - spread), wheel_speed * (1 + spread), 0.0, 0.0]
             forces = [DRIVE_TORQUE, DRIVE_TORQUE, 0.0, 0.0]
-        p.setJointMotorControlArray(
-            self.body,
-            _WHEELS,
-            p.VELOCITY_CONTROL,
-            targetVelocities=targets,
-            forces=forces,
-            physicsClientId=self.cid,
-        )
-        p.setJointMotorControlArray(
-            self.body,
-            _STEERING,
-            p.POSITION_CONTROL,
-            targetPositions=_ackermann(curvature),
-            forces=[STEER_TORQUE] * 2,
-            positionGains=[STEER_GAIN] * 2,
-            physicsClientId=self.cid,
-        )
+        # PyBullet keeps motor settings from step to step: send only what changed (the steering
+        # changes once per control period, the brakes' torques rarely).
+        wheels = (tuple(targets), tuple(forces))
+        if wheels != self._sent_wheels:
+            p.setJointMotorControlArray(
+                self.body,
+                _WHEELS,
+                p.VELOCITY_CONTROL,
+                targetVelocities=targets,
+                forces=forces,
+                physicsClientId=self.cid,
+            )
+            self._sent_wheels = wheels
+        if curvature != self._sent_curvature:
+            p.setJointMotorControlArray(
+                self.body,
+                _STEERING,
+                p.POSITION_CONTROL,
+                targetPositions=_ackermann(curvature),
+                forces=[STEER_TORQUE] * 2,
+                positionGains=[STEER_GAIN] * 2,
+                physicsClientId=self.cid,
+            )
+            self._sent_curvature = curvature
 
     def pose(self) -> Pose:
         """The pose now; the yaw is continuous (not wrapped to [-pi, pi]) so that a car that

@@ -82,56 +82,59 @@ def detect(frame: Frame) -> LaneFeatures:
     if brightest - road < 40:
         return LaneFeatures(None, None)
     mask = ground > road + 0.45 * (brightest - road)
+    # Lateral position of each run: the ray through (u, v) meets the road at depth x.
+    run_rows, centres = _run_centres(mask, u)
+    lateral = (-centres * camera.mount_height / down[rows][run_rows]).tolist()
+    per_row: list[list[float]] = [[] for _ in rows]
+    for i, y in zip(run_rows.tolist(), lateral, strict=True):
+        per_row[i].append(y)
     tracks: dict[str, list[tuple[float, float]]] = {"left": [], "right": []}
-    runs = _run_centres(mask, u)
+    depths = distance[rows].tolist()
     for i in range(len(rows) - 1, -1, -1):  # from near to far
-        row = rows[i]
-        x = distance[row]
-        # Lateral position of each run: the ray through (u, v) meets the road at depth t.
-        lateral = -runs[i] * camera.mount_height / down[row]
+        x, candidates = depths[i], per_row[i]
         for side, points in tracks.items():
-            candidate = _follow(points, x, lateral, side)
+            candidate = _follow(points, x, candidates, side)
             if candidate is not None:
                 points.append((x, candidate))
     return LaneFeatures(_fit(tracks["left"]), _fit(tracks["right"]))
 
 
-def _follow(points: list[tuple[float, float]], x: float, lateral: np.ndarray, side: str):
+def _follow(
+    points: list[tuple[float, float]], x: float, lateral: list[float], side: str
+) -> float | None:
     """The run of this row that continues a boundary track: at first the nearest run on the
     track's side of the image centre, then the run nearest to the track's extrapolation (the
     sliding-window tracking of classical lane finders), if it lies close enough."""
-    if lateral.size == 0:
+    if not lateral:
         return None
     if not points:
-        own = lateral[lateral > 0] if side == "left" else lateral[lateral <= 0]
-        if own.size == 0:
-            return None
-        return float(own.min() if side == "left" else own.max())
+        if side == "left":
+            own = [y for y in lateral if y > 0]
+            return min(own) if own else None
+        own = [y for y in lateral if y <= 0]
+        return max(own) if own else None
     predicted = points[-1][1]
     if len(points) >= 3:  # extrapolate the least-squares line through the last few points
-        recent = points[-8:]
-        mx = sum(p[0] for p in recent) / len(recent)
-        my = sum(p[1] for p in recent) / len(recent)
-        sxx = sum((p[0] - mx) ** 2 for p in recent)
+        xs = [p[0] for p in points[-8:]]
+        ys = [p[1] for p in points[-8:]]
+        mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+        sxx = sum([(a - mx) ** 2 for a in xs])
         if sxx > 0:
-            slope = sum((p[0] - mx) * (p[1] - my) for p in recent) / sxx
+            slope = sum([(a - mx) * (b - my) for a, b in zip(xs, ys, strict=True)]) / sxx
             predicted = my + slope * (x - mx)
-    nearest = lateral[np.argmin(np.abs(lateral - predicted))]
-    return float(nearest) if abs(nearest - predicted) <= TRACK_TOLERANCE else None
+    nearest = min(lateral, key=lambda y: abs(y - predicted))
+    return nearest if abs(nearest - predicted) <= TRACK_TOLERANCE else None
 
 
-def _run_centres(mask: np.ndarray, cols: np.ndarray) -> list[np.ndarray]:
-    """Per mask row, the centres (normalised u) of its runs of True, leaving out runs cut by
-    the image border (their centre is not the stripe's)."""
-    padded = np.pad(mask, ((0, 0), (1, 1))).astype(np.int8)
-    rising_rows, starts = np.nonzero(np.diff(padded, axis=1) == 1)
-    _, ends = np.nonzero(np.diff(padded, axis=1) == -1)
+def _run_centres(mask: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The runs of True in the mask's rows, as (row index, centre in normalised u) in row
+    order, leaving out runs cut by the image border (their centre is not the stripe's)."""
+    edges = np.diff(np.pad(mask, ((0, 0), (1, 1))).astype(np.int8), axis=1)
+    rows, starts = np.nonzero(edges == 1)
+    _, ends = np.nonzero(edges == -1)
     ends = ends - 1
     inside = (starts > 0) & (ends < mask.shape[1] - 1)
-    centres = (cols[starts] + cols[ends]) / 2
-    split = np.searchsorted(rising_rows, np.arange(1, mask.shape[0]))
-    keep = np.split(inside, split)
-    return [c[k] for c, k in zip(np.split(centres, split), keep, strict=True)]
+    return rows[inside], (cols[starts[inside]] + cols[ends[inside]]) / 2
 
 
 def _fit(points: list[tuple[float, float]]) -> Boundary | None:
