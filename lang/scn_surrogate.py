@@ -96,6 +96,7 @@ class SurrogateChecks(CheckerBase):
             dynamics=dynamics,
             perceive=perceive,
             specs=tuple(specs),
+            units={n: t.show() for n, t in self.states.items() if t.kind == "dim"},
         )
 
     def _alpha_preview(self, block: ast.AssignBlock | None) -> dict[str, str]:

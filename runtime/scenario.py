@@ -248,6 +248,7 @@ class Surrogate:
     dynamics: tuple[Dynamics, ...]
     perceive: tuple[PerceptionRelation, ...]
     specs: tuple[Spec, ...]
+    units: Mapping[str, str] = field(default_factory=dict)  # state -> its unit, from alpha
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {'state':<8} {'max err':>10} {'p99 err':>10}   needed disturbance     declared")
         for s in result.states:
             unit = units.get(s.state, "")
-            rate = f"{unit}/s" if unit else "(unit)/s"
+            rate = f"{unit}^2" if unit.endswith("/s") else f"{unit or '(unit)'}/s"
             declared = f"[{s.declared[0]:.4g}, {s.declared[1]:.4g}]" if s.declared else "none"
             verdict = "ok" if s.holds else f"{s.outside} outside"
             print(
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _state_units(scenario) -> dict[str, str]:
-    return {s: scenario.signal_units.get(s, "") for s in scenario.surrogate.state}
+    return {s: scenario.surrogate.units.get(s, "") for s in scenario.surrogate.state}
 
 
 def _progress(done: int, total: int) -> None:

@@ -80,13 +80,17 @@ def paint(cid: int, body: int, rgba: tuple[float, float, float, float]) -> None:
 
 
 SETTLE_TIME = 0.1  # s standing still before t = 0, so that the tyres' contacts are established
+# s rolling at the initial speed before t = 0: right after a launch the brakes lag (measured:
+# 3.8 m/s^2 instead of 7.7 in the first 0.1 s, then an overshoot), after 0.3 s they do not
+ROLL_TIME = 0.3
 
 
 class Car:
     """A physics car in the current world, driven by `steer` (rad) and `brake` (m/s^2).
 
-    It is created standing; the world lets it settle for SETTLE_TIME and then `launch`es it at
-    its initial speed (a car dropped in moving would coast for ~0.1 s before its brakes grip)."""
+    It is created standing; the world lets it settle for SETTLE_TIME, `launch`es it at its
+    initial speed (a car dropped in moving would coast for ~0.1 s before its brakes grip) and
+    lets it roll for ROLL_TIME, so that at t = 0 it is a car in motion on established tyres."""
 
     def __init__(
         self,

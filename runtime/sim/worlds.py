@@ -16,6 +16,7 @@ from cegis.runtime.sim.vehicle import (
     FRONT_OVERHANG,
     LENGTH,
     REAR_OVERHANG,
+    ROLL_TIME,
     SETTLE_TIME,
     WHEELBASE,
     Car,
@@ -54,6 +55,7 @@ class StraightRoad(World):
         self.ego_name = the_ego(agents).name
         self.cars: dict[str, Car] = {}
         self.lanes: dict[str, int] = {}
+        self.start_poses: dict[str, Pose] = {}  # where each car is at t = 0
         for agent in agents:
             if agent.kind == "Car":
                 self._add_car(agent)
@@ -62,15 +64,22 @@ class StraightRoad(World):
         self.launched = False
 
     def launch(self) -> None:
-        """Let every car settle standing, then give each its initial speed (time stays 0)."""
+        """Let every car settle standing, give each its initial speed and let it roll into its
+        starting pose (time stays 0)."""
+        self._physics_steps(SETTLE_TIME)
+        for car in self.cars.values():
+            car.launch()
+        self._physics_steps(ROLL_TIME)
+        self.launched = True
+
+    def _physics_steps(self, duration: float) -> int:
         p = pybullet()
-        for _ in range(int(round(SETTLE_TIME / self.physics_dt))):
+        steps = max(1, int(round(duration / self.physics_dt)))
+        for _ in range(steps):
             for car in self.cars.values():
                 car.before_step(self.physics_dt)
             p.stepSimulation(physicsClientId=self.cid)
-        for car in self.cars.values():
-            car.launch()
-        self.launched = True
+        return steps
 
     def _lane(self, agent: AgentSetup) -> int:
         lane = int(_number(agent.properties, "lane", 0))
@@ -86,7 +95,13 @@ class StraightRoad(World):
             _number(agent.properties, "heading", 0.0),
         )
         speed = _number(agent.properties, "speed", 0.0)
-        car = Car(self.cid, pose, speed)
+        self.start_poses[agent.name] = pose
+        # Created ROLL_TIME of travel behind its starting pose: `launch` rolls it there.
+        back = speed * ROLL_TIME
+        spawn = Pose(
+            pose.x - back * math.cos(pose.yaw), pose.y - back * math.sin(pose.yaw), pose.yaw
+        )
+        car = Car(self.cid, spawn, speed)
         _only_ground(self.cid, car.body)
         self.cars[agent.name] = car
         self.lanes[agent.name] = lane
@@ -96,15 +111,9 @@ class StraightRoad(World):
         self.ego.command(steer=controls.get("steer", 0.0), brake=controls.get("brake", 0.0))
 
     def advance(self, duration: float) -> None:
-        p = pybullet()
         if not self.launched:
             self.launch()
-        steps = max(1, int(round(duration / self.physics_dt)))
-        for _ in range(steps):
-            for car in self.cars.values():
-                car.before_step(self.physics_dt)
-            p.stepSimulation(physicsClientId=self.cid)
-        self.time += steps * self.physics_dt
+        self.time += self._physics_steps(duration) * self.physics_dt
 
     def observables(self) -> dict[str, float]:
         if not self.launched:
@@ -147,7 +156,7 @@ class ConeBlockade(StraightRoad):
         super().__init__(cid, settings, agents)
         if self.road.lanes < 3:
             raise CegisError("pybullet.cone_blockade needs at least 3 lanes (2 blocked, 1 free)")
-        ego = self.ego.pose()
+        ego = self.start_poses[self.ego_name]
         self.blockade = agent_of_kind(agents, "Blockade")
         distance = _placed(self.blockade, "ahead", self.ego_name, 50.0)
         self.cone_x = ego.x + WHEELBASE + FRONT_OVERHANG + distance

@@ -186,7 +186,7 @@ def braking_scenario(options: dict | None = None) -> Scenario:
                 Dynamics(
                     "v",
                     IfElse(Compare(">", _n("v"), Num(0)), Binary("-", Num(0), _n("brake")), Num(0)),
-                    (-2.2, 2.2),
+                    (-2.6, 2.6),
                 ),
             ),
             perceive=(

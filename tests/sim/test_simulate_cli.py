@@ -42,7 +42,8 @@ def test_json_output_has_every_field_and_units_of_the_declaration(tmp_path, caps
     assert record["controller"] == {"p1": -1.0, "p2": -0.8}
     assert record["dt"] == 0.05
     assert set(record["robustness"]) == {"bounded", "settles"}
-    assert record["signals"]["v"][0] == pytest.approx(18 / 3.6, rel=1e-3)
+    # 18 km/h, not 18 m/s; within 1%: the car rolls into its start on its speed hold
+    assert record["signals"]["v"][0] == pytest.approx(18 / 3.6, rel=1e-2)
     assert len(record["signals"]["d"]) == 21
     d_hat = record["perception"]["d_hat"]
     assert d_hat["truth"] == "d" and len(d_hat["values"]) == 21 == len(d_hat["true_values"])
