@@ -2,12 +2,14 @@
 
 import math
 import multiprocessing
+import sys
 
 import numpy as np
 import pytest
 from sim_scenarios import braking_scenario, lane_scenario, short_lane_trace
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.falsify.encoding import CubeEncoding
 from cegis.runtime.sim import client
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 
@@ -90,3 +92,28 @@ def test_braking_trace_has_the_follower_gap_and_cone_estimates():
     assert trace.controls["brake"].max() > 0
     assert trace.signals["v"][-1] < 10.0 - 1.0
     assert not math.isnan(trace.signals["d_car"][-1])
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as status:
+        return int(status.read().split("VmRSS:")[1].split()[0]) / 1024
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
+def test_many_episodes_in_one_process_keep_memory_flat():
+    scenario = braking_scenario()
+    options = EpisodeOptions(camera_size=(64, 48), horizon=0.3)
+    rng = np.random.default_rng(0)
+    encoding = CubeEncoding(scenario.params)
+
+    def episode():
+        params = scenario.params.complete(encoding.decode(rng.random(encoding.dim)))
+        run_episode(scenario, params, {}, options)
+
+    for _ in range(5):
+        episode()
+    before = _rss_mb()
+    for _ in range(40):
+        episode()
+    # A world rebuilt per episode used to keep 0.15 MB of PyBullet meshes each time.
+    assert _rss_mb() - before < 2.0
