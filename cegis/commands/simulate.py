@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 from cegis.diagnostics import CegisError
 
@@ -44,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario)
     params = scenario.params.complete(parse_params(scenario, args.param))
     controller = parse_controller(scenario, args.controller)
+    if args.gif and not Path(args.gif).resolve().parent.is_dir():
+        raise CegisError(f"--gif: no directory {Path(args.gif).resolve().parent}")
     frames: list = []
     options = EpisodeOptions(on_frame=frames.append if args.gif else None)
     trace = run_episode(scenario, params, controller, options)

@@ -14,19 +14,22 @@ from types import ModuleType
 
 
 def _quiet_import() -> ModuleType:
-    """Import pybullet with C-level stdout closed: it prints a build-time line there, which would
-    corrupt the output of commands that print JSON."""
+    """Import pybullet with C-level stdout and stderr closed: it prints a build-time line (to
+    stdout or stderr, by build), which would corrupt JSON output and clutter progress lines."""
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
     try:
         with open(os.devnull, "w") as devnull:
-            os.dup2(devnull.fileno(), 1)
+            for fd in saved:
+                os.dup2(devnull.fileno(), fd)
             import pybullet
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
     return pybullet
 
 
