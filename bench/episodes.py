@@ -136,8 +136,8 @@ def main() -> None:
     for world, ms in render_ms().items():
         print(f"render {world} 128x96: {ms:.2f} CPU-ms per frame")
     if not args.skip_parallel:
-        one = throughput("lane", 4, 1)
-        two = throughput("lane", 4, 2)
+        one = throughput("lane", 8, 1)
+        two = throughput("lane", 8, 2)
         print(
             f"lane episodes per minute: 1 process {one:.1f}, 2 processes {two:.1f} "
             f"({two / one:.2f}x; goal >= 1.8x)"

@@ -7,16 +7,28 @@ one). The peers run in their own virtual environments (bash bench/peers/setup.sh
 subprocesses that speak JSON lines (bench/peers/protocol.py); a peer whose environment is
 missing is left out with a note.
 
-    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~4 min)
-    python bench/falsify.py --problems lane,braking  # the closed loops (~19 min, loaded machine)
+    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~20 min)
+    python bench/falsify.py --problems lane,braking  # the closed loops (~10-15 min)
     python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
+    python bench/falsify.py --rates --problems lane,braking   # the controller criterion
 
 Our campaigns run in batches (--batch, default 4) and stop after the batch holding the first
 counterexample; "simulations to the first counterexample" is its index + 1, as for the peers,
 which propose one sample at a time (a batch can only delay an adaptive sampler's first find).
 
+Chasing cars (CC1-CC5) follow the competition's Simulink model and its "instance 2" inputs (see
+runtime/falsify/chasing_cars.py); uniform random inputs violate CC1 about 1% of the time, CC2
+1.5%, CC3 3%, CC4 never (1500 samples) and CC5 1%. VerifAI's halton sampler is the plain
+Halton sequence (not scrambled): the same points for every seed; its first point puts every
+brake input at 1/p for the primes p = 73..173, which falsifies CC1 at once.
+
 Closed-loop problems (lane, braking) run the scenarios at a 64x48 camera, with fewer seeds and
-a smaller budget (an episode costs about a second): pass them with --problems lane,braking.
+a smaller budget: pass them with --problems lane,braking. Their controllers were chosen by a
+criterion fixed before any sampler was compared on them: the first of CANDIDATES whose
+violation rate (any spec) over 60 uniform random scenario samples (seed 1000) lies in [5%, 20%].
+Measured with `--rates` (lead's simulator as of the sim_ready flag): lane keeping with
+p1 = -2, p2 = -1 violates 4/60 (7%, 95% CI 2-16%); emergency braking with the paper's
+p1 = 16.5 m, p2 = 7.6 m/s violates 12/60 (20%, 95% CI 11-32%), both the first candidates.
 """
 
 from __future__ import annotations
@@ -33,6 +45,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from cegis.runtime.falsify.analysis import violation_rate
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import Engine
 from cegis.runtime.falsify.problems import ChasingCarsProblem, ScenarioProblem, SyntheticProblem
@@ -46,10 +59,18 @@ PEERS = {
     "staliro": ["UniformRandom", "DualAnnealing"],
 }
 DEFAULT_PROBLEMS = "CC1,CC2,CC3,CC4,CC5,branin,hartmann6"
-# Closed loops at a 64x48 camera: the scenario's controller with these parameters (SI). Lane
-# keeping with p1 = -2, p2 = -1 fails on about an eighth of the space; the braking scenario's
-# initial controller fails almost everywhere (the paper's first iteration).
-CLOSED_LOOPS = {"lane": {"p1": -2.0, "p2": -1.0}, "braking": {}}
+# Closed loops at a 64x48 camera: the scenario's controller with these parameters (SI). A
+# falsification benchmark needs a controller that is safe on most of the space, so each loop's
+# controller is the first of its CANDIDATES (listed before any sampler was compared) whose
+# violation rate over RATE_SAMPLES uniform random scenario samples (seed RATE_SEED) lies in
+# RATE_WINDOW; `--rates` measures them (figures in the module docstring).
+CANDIDATES = {
+    "lane": [{"p1": -2.0, "p2": -1.0}, {"p1": -1.5, "p2": -1.0}, {"p1": -3.0, "p2": -1.5}],
+    # The paper's braking controller first (it fails only for orange broken cars).
+    "braking": [{"p1": 16.5, "p2": 7.6}, {"p1": 20.0, "p2": 7.6}, {"p1": 12.0, "p2": 7.6}],
+}
+RATE_SAMPLES, RATE_SEED, RATE_WINDOW = 60, 1000, (0.05, 0.20)
+CLOSED_LOOPS = {"lane": CANDIDATES["lane"][0], "braking": CANDIDATES["braking"][0]}
 # An episode costs about a second: the closed loops run fewer seeds and leave out VerifAI's bo
 # (seconds per proposal on top).
 LOOP_LEFT_OUT = {("verifai", "bo"), ("cegis", "sobol")}
@@ -66,7 +87,7 @@ class InlineEngine(Engine):
         self.capacity = 1
 
 
-def make_problem(name: str):
+def make_problem(name: str, controller: dict[str, float] | None = None):
     if name.startswith("CC"):
         return ChasingCarsProblem(name)
     if name in ("branin", "hartmann6"):
@@ -75,9 +96,40 @@ def make_problem(name: str):
         from cegis.lang import load
 
         scenario = load(HERE.parent / "scenarios" / f"{name}.scn")
-        controller = {**scenario.controller.initial(), **CLOSED_LOOPS[name]}
-        return ScenarioProblem(scenario, controller, (64, 48))
+        chosen = CLOSED_LOOPS[name] if controller is None else controller
+        return ScenarioProblem(scenario, {**scenario.controller.initial(), **chosen}, (64, 48))
     raise SystemExit(f"unknown problem {name!r}")
+
+
+def measure_rates(names: list[str]) -> int:
+    """The violation rate of every candidate controller of the closed loops `names` (the
+    selection criterion of CANDIDATES), with a 95% Clopper-Pearson interval."""
+    low, high = RATE_WINDOW
+    for name in names:
+        chosen = None
+        for controller in CANDIDATES[name]:
+            t0 = time.perf_counter()
+            config = CampaignConfig(
+                sampler="random", budget=RATE_SAMPLES, seed=RATE_SEED, batch=4, timeout=None
+            )
+            with (
+                tempfile.TemporaryDirectory() as folder,
+                Store(Path(folder) / "s.sqlite") as store,
+                InlineEngine() as engine,
+            ):
+                result = Campaign(make_problem(name, controller), config, store).run(engine)
+            rate = violation_rate(result.samples)
+            ok = low <= rate.rate <= high
+            if ok and chosen is None:
+                chosen = controller
+            print(
+                f"{name:8s} {json.dumps(controller):30s} violated {rate.violations}/{rate.trials} "
+                f"({rate.rate:.0%}, 95% CI {rate.low:.0%}-{rate.high:.0%})"
+                f"{'  in the window' if ok else ''}  ({time.perf_counter() - t0:.0f} s)",
+                flush=True,
+            )
+        print(f"{name}: first candidate in [{low:.0%}, {high:.0%}]: {json.dumps(chosen)}")
+    return 0
 
 
 def bounds_of(problem) -> list[list[float]]:
@@ -164,7 +216,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--loop-budget", type=int, default=40, help="budget for lane, braking")
     parser.add_argument("--tools", default="cegis,verifai,staliro", help="which tools to run")
     parser.add_argument("--json", type=Path, help="also write the raw results here")
+    parser.add_argument(
+        "--rates", action="store_true", help="measure the closed loops' candidate controllers"
+    )
     args = parser.parse_args(argv)
+    if args.rates:
+        return measure_rates([p for p in args.problems.split(",") if p in CANDIDATES])
 
     problems = args.problems.split(",")
     tools = args.tools.split(",")

@@ -126,7 +126,7 @@ KILL_CONFIG = {"sampler": "bayesian", "budget": 40, "seed": 7, "batch": 4}
 
 
 def kill_problem(delay: float) -> Slow:
-    return Slow(ChasingCarsProblem("CC4"), delay)
+    return Slow(ChasingCarsProblem("CC3"), delay)
 
 
 def drive(out: str, delay: float, resume: bool) -> None:

@@ -59,14 +59,14 @@ def test_active_samplers_minimise_better_than_random(name):
     def best(sampler_name, seed):
         sampler = make_sampler(sampler_name, SPACE, seed=seed)
         values = []
-        for _ in range(8):
+        for _ in range(12):
             batch = sampler.propose(5)
             rho = [objective(a) for a in batch]
             sampler.observe(batch, rho)
             values += rho
         return min(values)
 
-    seeds = range(4)
+    seeds = range(8)
     ours = np.median([best(name, s) for s in seeds])
     baseline = np.median([best("random", s) for s in seeds])
     assert ours < baseline
@@ -138,3 +138,25 @@ def test_encoding_round_trips_and_follows_the_declared_distribution():
     draws = [symmetric.decode([u])["h"] for u in np.random.default_rng(0).random(4000)]
     assert np.mean(np.abs(np.array(draws) - 1.0) < 0.5) == pytest.approx(0.68 / 0.954, abs=0.03)
     assert enc.features(np.array([[0.5, 0.5, 0.5, 0.9]])).tolist() == [[0.5, 0.5, 0.5, 0, 0, 1]]
+
+
+def test_bayesian_warp_keeps_the_order_and_compresses_only_far_values():
+    sampler = make_sampler("bayesian", SPACE, seed=0)
+    batch = sampler.propose(6)
+    sampler.observe(batch, [-1.0, 0.1, 0.2, 100.0, math.inf, math.nan])
+    valid = ~np.isnan(sampler.values_)
+    warped = sampler._targets(valid)
+    assert np.all(np.diff(warped[[0, 1, 2, 3]]) > 0) and warped[4] >= warped[3]
+    assert warped[1] == pytest.approx(0.1, rel=0.01)  # near the threshold: almost unchanged
+    assert warped[3] < 5.0  # far from it: logarithmic
+
+
+def test_cross_entropy_stays_uniform_until_a_population_is_observed():
+    sampler = make_sampler("cross-entropy", SPACE, seed=0, population=10)
+    batch = sampler.propose(9)
+    uniform = [np.full(len(p), 1.0 / len(p)) for p in sampler.probabilities_]
+    sampler.observe(batch, [objective(a) for a in batch])
+    assert all(np.array_equal(p, q) for p, q in zip(sampler.probabilities_, uniform, strict=True))
+    batch = sampler.propose(1)
+    sampler.observe(batch, [objective(a) for a in batch])
+    assert any(not np.allclose(p, q) for p, q in zip(sampler.probabilities_, uniform, strict=True))

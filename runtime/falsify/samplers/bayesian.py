@@ -1,5 +1,6 @@
-"""Bayesian optimisation: a Gaussian process over the cube predicts robustness; the next points
-maximise an acquisition (expected improvement below the best, or a lower confidence bound)."""
+"""Bayesian optimisation: a Gaussian process over the cube predicts (warped) robustness; the
+next points maximise an acquisition (expected improvement below the best, or a lower
+confidence bound) over many random and local candidates."""
 
 from __future__ import annotations
 
@@ -15,17 +16,24 @@ from threadpoolctl import threadpool_limits
 from cegis.runtime.falsify.samplers.base import Sampler
 from cegis.runtime.scenario import ParamSpace
 
+#: Standard deviations (cube units) of the local candidates' steps, drawn in equal shares.
+LOCAL_STEPS = (0.02, 0.06, 0.2)
+
 
 class BayesianSampler(Sampler):
-    """Until `initial` points have been observed, proposals come from a scrambled Halton
+    """Until `initial` points have been observed, proposals come from a scrambled Sobol
     sequence. Then a GP (Matern 5/2 with one length scale per feature, a noise term, normalised
     targets; hyperparameters re-tuned, warm-started, whenever the data grew by the factor
-    `retune`) is fitted on the observed robustness, with inputs in the unit cube and
-    categorical parameters one-hot.
-    `candidates` random points plus Gaussian perturbations of the best points so far are scored
-    by the acquisition ("ei" or "lcb" with `kappa`); a batch is filled by the kriging believer
-    (each chosen point joins the data at its predicted mean before the next is chosen).
-    Infinite robustness is clipped to the observed finite range so the GP stays well posed."""
+    `retune`) is fitted on the warped robustness w(r) = s asinh(r / s), s the median |r| seen:
+    linear within about s of the falsification threshold 0 and logarithmic beyond, so large
+    safe values do not dominate the fit (the warp is monotone: it keeps every minimiser).
+    Infinite robustness is clipped to the observed finite range first; categorical parameters
+    are one-hot features.
+    `candidates` points are scored by the acquisition ("ei" with `xi`, or "lcb" with `kappa`):
+    half uniform in the cube, half local steps from the five best points so far (each step
+    moves a random subset of about 20 coordinates, at least one, by a normal step of one of
+    LOCAL_STEPS); a batch is filled by the kriging believer (each chosen point joins the data at
+    its predicted mean before the next is chosen)."""
 
     adaptive = True
 
@@ -34,7 +42,7 @@ class BayesianSampler(Sampler):
         space: ParamSpace,
         seed: int | np.random.Generator = 0,
         initial: int = 10,
-        candidates: int = 1000,
+        candidates: int = 2000,
         acquisition: str = "ei",
         kappa: float = 2.0,
         xi: float = 0.01,
@@ -54,7 +62,7 @@ class BayesianSampler(Sampler):
                 raise ValueError(f"unknown acquisition {self.acquisition!r} (ei or lcb)")
             self.points_ = np.zeros((0, self.encoding_.dim))
             self.values_ = np.zeros(0)
-            self.halton_ = qmc.Halton(d=self.encoding_.dim, scramble=True, seed=self.rng_)
+            self.design_ = qmc.Sobol(d=self.encoding_.dim, scramble=True, seed=self.rng_)
 
     def _propose_points(self, n: int) -> np.ndarray:
         self._start()
@@ -62,7 +70,12 @@ class BayesianSampler(Sampler):
         first = max(0, min(n, self.initial - len(self.values_)))
         if valid.sum() < 2:
             first = n
-        chosen = [self.halton_.random(first)] if first else []
+        chosen = []
+        if first:
+            with warnings.catch_warnings():
+                # Sobol's balance warning for n not a power of two: the sequence is still valid.
+                warnings.simplefilter("ignore", UserWarning)
+                chosen.append(self.design_.random(first))
         if n - first:
             # The matrices are tiny: BLAS threads only contend with the episodes' workers.
             with threadpool_limits(limits=1):
@@ -70,12 +83,17 @@ class BayesianSampler(Sampler):
         return np.vstack(chosen)
 
     def _targets(self, valid: np.ndarray) -> np.ndarray:
+        """The warped robustness of the valid points (see the class docstring)."""
         y = self.values_[valid]
         finite = y[np.isfinite(y)]
         if len(finite) == 0:
             return np.zeros_like(y)
         low, high = float(finite.min()), float(finite.max())
-        return np.clip(y, low - (high - low), high + (high - low))
+        y = np.clip(y, low - (high - low), high + (high - low))
+        scale = float(np.median(np.abs(finite)))
+        if not scale > 0:
+            scale = float(np.mean(np.abs(finite))) or 1.0
+        return scale * np.arcsinh(y / scale)
 
     def _optimise(self, n: int, valid: np.ndarray) -> np.ndarray:
         encoding = self.encoding_
@@ -84,7 +102,7 @@ class BayesianSampler(Sampler):
         seed = int(self.rng_.integers(2**31))
         if not hasattr(self, "gp_"):
             kernel = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
-                length_scale=np.full(x.shape[1], 0.3), length_scale_bounds=(1e-2, 1e2), nu=2.5
+                length_scale=np.full(x.shape[1], 0.5), length_scale_bounds=(5e-3, 2e1), nu=2.5
             ) + WhiteKernel(1e-4, (1e-8, 1e-1))
             gp = GaussianProcessRegressor(
                 kernel, normalize_y=True, n_restarts_optimizer=2, random_state=seed
@@ -121,12 +139,18 @@ class BayesianSampler(Sampler):
 
     def _candidates(self, valid: np.ndarray) -> np.ndarray:
         dim = self.encoding_.dim
-        wide = self.rng_.random((self.candidates, dim))
+        half = self.candidates // 2
+        wide = self.rng_.random((self.candidates - half, dim))
         order = np.argsort(self.values_[valid], kind="stable")[:5]
         centres = self.points_[valid][order]
-        local = centres[self.rng_.integers(len(centres), size=self.candidates)]
-        local = local + 0.05 * self.rng_.standard_normal((self.candidates, dim))
-        return np.vstack([wide, np.clip(local, 0.0, 1.0)])
+        local = centres[self.rng_.integers(len(centres), size=half)]
+        scale = np.array(LOCAL_STEPS)[self.rng_.integers(len(LOCAL_STEPS), size=(half, 1))]
+        step = scale * self.rng_.standard_normal((half, dim))
+        move = self.rng_.random((half, dim)) < min(1.0, 20.0 / dim)
+        still = ~move.any(axis=1)
+        move[still, self.rng_.integers(dim, size=int(still.sum()))] = True
+        local = np.clip(local + np.where(move, step, 0.0), 0.0, 1.0)
+        return np.vstack([wide, local])
 
     def _score(self, mean: np.ndarray, std: np.ndarray, best: float) -> np.ndarray:
         std = np.maximum(std, 1e-12)

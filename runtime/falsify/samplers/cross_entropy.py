@@ -10,9 +10,13 @@ from cegis.runtime.scenario import ParamSpace
 
 class CrossEntropySampler(Sampler):
     """Each cube coordinate is split into `buckets` cells (an Options parameter: one cell per
-    option) with a categorical distribution over them. After each observed batch the cells of the
-    elite (the `elite_fraction` lowest robustness seen so far) get a share `smoothing` of the
-    mass; `floor` keeps every cell possible so the search never stops exploring."""
+    option) with a categorical distribution over them, uniform at first. The distribution
+    stays uniform until `population` samples have been observed (an elite of a handful of
+    samples would pin it to noise). From then on, after each observed batch, the cells of the
+    elite (the `elite_fraction` lowest robustness seen so far, at least `min_elite` samples) get
+    a share of the mass: `smoothing` per `population` samples, i.e. 1 - (1 - smoothing)^(m /
+    population) for a batch of m, so the learning rate does not depend on the batch size.
+    `floor` keeps every cell possible so the search never stops exploring."""
 
     adaptive = True
 
@@ -21,15 +25,19 @@ class CrossEntropySampler(Sampler):
         space: ParamSpace,
         seed: int | np.random.Generator = 0,
         buckets: int = 10,
-        elite_fraction: float = 0.2,
+        elite_fraction: float = 0.1,
         smoothing: float = 0.5,
         floor: float = 0.02,
+        population: int = 10,
+        min_elite: int = 4,
     ) -> None:
         super().__init__(space, seed)
         self.buckets = buckets
         self.elite_fraction = elite_fraction
         self.smoothing = smoothing
         self.floor = floor
+        self.population = population
+        self.min_elite = min_elite
 
     def _cells(self) -> list[int]:
         return [k if k is not None else self.buckets for k in self.encoding_.sizes]
@@ -53,15 +61,16 @@ class CrossEntropySampler(Sampler):
         self.points_ = np.vstack([self.points_, points])
         self.values_ = np.concatenate([self.values_, values])
         valid = ~np.isnan(self.values_)
-        if not valid.any():
+        if valid.sum() < self.population:
             return
         order = np.argsort(self.values_[valid], kind="stable")
-        count = max(1, int(np.ceil(self.elite_fraction * valid.sum())))
+        count = max(self.min_elite, int(np.ceil(self.elite_fraction * valid.sum())))
         elite = self.points_[valid][order[:count]]
+        rate = 1.0 - (1.0 - self.smoothing) ** (len(values) / self.population)
         for j, p in enumerate(self.probabilities_):
             k = len(p)
             cells = np.minimum(np.floor(elite[:, j] * k), k - 1).astype(int)
             histogram = np.bincount(cells, minlength=k) / len(cells)
-            mixed = (1 - self.smoothing) * p + self.smoothing * histogram
+            mixed = (1 - rate) * p + rate * histogram
             mixed = np.maximum(mixed, self.floor / k)
             self.probabilities_[j] = mixed / mixed.sum()
