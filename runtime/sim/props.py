@@ -8,6 +8,7 @@ import os
 import pybullet_data
 
 from cegis.runtime.sim.client import pybullet
+from cegis.runtime.sim.meshes import mesh_file, prism
 from cegis.runtime.sim.vehicle import LENGTH, REAR_OVERHANG, WHEELBASE, Pose
 
 CONE_SCALE = 4.5  # cone.obj is 0.17 m tall: a 0.77 m traffic cone
@@ -17,6 +18,8 @@ _BODY = (LENGTH, 1.8, 0.75)  # m: length, width, height of the body box
 _CLEARANCE = 0.3
 _CABIN = (2.3, 1.6, 0.55)
 _WHEEL_RADIUS = 0.33
+_WHEEL_WIDTH = 0.25
+_WHEEL_SIDES = 12
 
 
 def cone_shape(cid: int) -> int:
@@ -41,7 +44,7 @@ def add_car(cid: int, pose: Pose, rgb: tuple[float, float, float]) -> int:
     p = pybullet()
     centre = LENGTH / 2 - REAR_OVERHANG  # from the rear axle to the middle of the body
     half = _BODY[1] / 2
-    shapes = [p.GEOM_BOX, p.GEOM_BOX] + [p.GEOM_CYLINDER] * 4
+    wheel = str(mesh_file("wheel", prism(_WHEEL_RADIUS, _WHEEL_WIDTH, _WHEEL_SIDES)))
     cabin = tuple(c * 0.55 for c in rgb)
     wheels = [
         (0.0, half - 0.2),
@@ -50,17 +53,16 @@ def add_car(cid: int, pose: Pose, rgb: tuple[float, float, float]) -> int:
         (WHEELBASE, -half + 0.2),
     ]
     shape = p.createVisualShapeArray(
-        shapes,
+        [p.GEOM_BOX, p.GEOM_BOX] + [p.GEOM_MESH] * 4,
         halfExtents=[[s / 2 for s in _BODY], [s / 2 for s in _CABIN]] + [[0, 0, 0]] * 4,
-        radii=[0, 0] + [_WHEEL_RADIUS] * 4,
-        lengths=[0, 0] + [0.25] * 4,
+        fileNames=["", ""] + [wheel] * 4,
+        meshScales=[[1, 1, 1]] * 6,
         rgbaColors=[(*rgb, 1.0), (*cabin, 1.0)] + [(0.08, 0.08, 0.08, 1.0)] * 4,
         visualFramePositions=[
             (centre, 0, _CLEARANCE + _BODY[2] / 2),
             (centre - 0.3, 0, _CLEARANCE + _BODY[2] + _CABIN[2] / 2),
         ]
         + [(x, y, _WHEEL_RADIUS) for x, y in wheels],
-        visualFrameOrientations=[(0, 0, 0, 1)] * 2 + [p.getQuaternionFromEuler((1.5708, 0, 0))] * 4,
         physicsClientId=cid,
     )
     orientation = p.getQuaternionFromEuler((0, 0, pose.yaw))

@@ -8,13 +8,10 @@ rectangles: solid edge lines and dashed lines between lanes. Only the ground col
 
 from __future__ import annotations
 
-import hashlib
-import os
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 from cegis.runtime.sim.client import pybullet
+from cegis.runtime.sim.meshes import flat_rectangles, mesh_file
 
 PAINT_WIDTH = 0.2  # m
 DASH, GAP = 4.0, 2.0  # m, the dashed lines between lanes (short gaps: a low camera sees
@@ -81,32 +78,12 @@ class Road:
         """All markings as one flat mesh of rectangles (one body: TinyRenderer's cost grows with
         bodies and with triangles, not with the paint's area)."""
         p = pybullet()
+        half = PAINT_WIDTH / 2
+        text = flat_rectangles([(x0, x1, y - half, y + half) for x0, x1, y in pieces], 0.002)
         shape = p.createVisualShape(
             p.GEOM_MESH,
-            fileName=str(_markings_mesh(pieces)),
+            fileName=str(mesh_file("markings", text)),
             rgbaColor=(white, white, white, 1),
             physicsClientId=cid,
         )
         p.createMultiBody(0, -1, shape, (0, 0, 0), physicsClientId=cid)
-
-
-def _markings_mesh(pieces: list[tuple[float, float, float]]) -> Path:
-    """The markings as a Wavefront OBJ file, written once per layout. A mesh from a file is
-    loaded once per process; one given as vertices is kept by PyBullet after every
-    resetSimulation (0.13 MB an episode)."""
-    half = PAINT_WIDTH / 2
-    lines = ["vn 0 0 1"]
-    for k, (x0, x1, y) in enumerate(pieces):
-        corners = ((x0, y - half), (x1, y - half), (x1, y + half), (x0, y + half))
-        lines += [f"v {cx:.6f} {cy:.6f} 0.002" for cx, cy in corners]
-        a = 4 * k + 1
-        lines += [f"f {a}//1 {a + 1}//1 {a + 2}//1", f"f {a}//1 {a + 2}//1 {a + 3}//1"]
-    text = "\n".join(lines) + "\n"
-    folder = Path(tempfile.gettempdir()) / "cegis"
-    path = folder / f"markings-{hashlib.sha256(text.encode()).hexdigest()[:16]}.obj"
-    if not path.exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        partial = folder / f"{path.name}.{os.getpid()}"
-        partial.write_text(text)
-        os.replace(partial, path)  # atomic: parallel workers may write the same layout
-    return path
