@@ -160,3 +160,29 @@ def test_cross_entropy_stays_uniform_until_a_population_is_observed():
     batch = sampler.propose(1)
     sampler.observe(batch, [objective(a) for a in batch])
     assert any(not np.allclose(p, q) for p, q in zip(sampler.probabilities_, uniform, strict=True))
+
+
+@pytest.mark.parametrize("restart_from", ["best", "random"])
+def test_annealing_restarts_with_the_temperature_reset_after_a_stall(restart_from):
+    sampler = make_sampler("annealing", SPACE, seed=0, patience=8, restart_from=restart_from)
+    batch = sampler.propose(4)
+    sampler.observe(batch, [3.0, 1.0, 2.0, 4.0])  # the walk starts at the second point
+    best = sampler.best_.copy()
+    sampler.observe(sampler.propose(4), [5.0] * 4)
+    assert sampler.restarts_ == 0 and sampler.temperature_ < sampler.temperature
+    sampler.observe(sampler.propose(4), [5.0] * 4)  # 8 samples without a new best
+    assert sampler.restarts_ == 1 and sampler.temperature_ == sampler.temperature
+    if restart_from == "best":
+        assert np.array_equal(sampler.current_, best) and sampler.current_value_ == 1.0
+    else:  # a fresh uniform batch starts the next walk
+        assert sampler.current_ is None
+        batch = sampler.propose(4)
+        sampler.observe(batch, [9.0, 8.0, 7.0, 9.5])
+        assert sampler.current_value_ == 7.0
+
+
+def test_annealing_without_patience_never_restarts():
+    sampler = make_sampler("annealing", SPACE, seed=0, patience=None)
+    for _ in range(30):
+        sampler.observe(sampler.propose(4), [1.0] * 4)
+    assert sampler.restarts_ == 0 and sampler.temperature_ < 0.1

@@ -15,7 +15,12 @@ class AnnealingSampler(Sampler):
     current point; a categorical coordinate jumps to a random option with probability
     `categorical_jump`. Each observed point replaces the current one by the Metropolis rule on
     robustness normalised by its observed spread; the temperature falls by `cooling` per sample.
-    The first batch is uniform random and starts the walk at its best point."""
+    The first batch is uniform random and starts the walk at its best point.
+
+    Restarts: after `patience` samples in a row without improving on the best robustness of the
+    current walk, the temperature (and so the step) returns to its start and a new walk begins,
+    from the best point of the walk so far (`restart_from` "best") or from the best point of a
+    fresh uniform random batch ("random"); patience None disables restarts."""
 
     adaptive = True
 
@@ -28,6 +33,8 @@ class AnnealingSampler(Sampler):
         step: float = 0.25,
         min_step: float = 0.02,
         categorical_jump: float = 0.2,
+        patience: int | None = 20,
+        restart_from: str = "best",
     ) -> None:
         super().__init__(space, seed)
         self.temperature = temperature
@@ -35,6 +42,8 @@ class AnnealingSampler(Sampler):
         self.step = step
         self.min_step = min_step
         self.categorical_jump = categorical_jump
+        self.patience = patience
+        self.restart_from = restart_from
 
     def _propose_points(self, n: int) -> np.ndarray:
         dim = self.encoding_.dim
@@ -52,16 +61,29 @@ class AnnealingSampler(Sampler):
 
     def _observe_points(self, points: np.ndarray, values: np.ndarray) -> None:
         if not hasattr(self, "seen_"):
+            if self.restart_from not in ("best", "random"):
+                raise ValueError(
+                    f"restart_from must be 'best' or 'random', not {self.restart_from!r}"
+                )
             self.seen_ = np.zeros(0)
             self.current_ = None
             self.current_value_ = math.inf
             self.temperature_ = self.temperature
+            self.best_, self.best_value_ = None, math.inf  # the current walk's best
+            self.stall_ = 0  # samples since the current walk's best last improved
+            self.restarts_ = 0
         finite = values[np.isfinite(values)]
         self.seen_ = np.concatenate([self.seen_, finite])
         spread = float(np.std(self.seen_)) if len(self.seen_) > 1 else 1.0
         spread = spread if spread > 0 else 1.0
+        valid = ~np.isnan(values)
+        if valid.any() and np.nanmin(values) < self.best_value_:
+            best = int(np.nanargmin(np.where(valid, values, np.inf)))
+            self.best_, self.best_value_ = points[best].copy(), float(values[best])
+            self.stall_ = 0
+        else:
+            self.stall_ += len(values)
         if self.current_ is None:
-            valid = ~np.isnan(values)
             if valid.any():
                 best = int(np.nanargmin(np.where(valid, values, np.inf)))
                 self.current_, self.current_value_ = points[best].copy(), float(values[best])
@@ -72,3 +94,12 @@ class AnnealingSampler(Sampler):
                 if delta <= 0 or self.rng_.random() < math.exp(-delta):
                     self.current_, self.current_value_ = point.copy(), float(value)
             self.temperature_ *= self.cooling
+        if self.patience is not None and self.stall_ >= self.patience:
+            self.temperature_ = self.temperature
+            self.stall_ = 0
+            self.restarts_ += 1
+            if self.restart_from == "best" and self.best_ is not None:
+                self.current_, self.current_value_ = self.best_.copy(), self.best_value_
+            else:
+                self.current_, self.current_value_ = None, math.inf
+                self.best_, self.best_value_ = None, math.inf
