@@ -7,10 +7,13 @@ one). The peers run in their own virtual environments (bash bench/peers/setup.sh
 subprocesses that speak JSON lines (bench/peers/protocol.py); a peer whose environment is
 missing is left out with a note.
 
-    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~20 min)
-    python bench/falsify.py --problems lane,braking  # the closed loops (~10-15 min)
+    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~18 min)
+    python bench/falsify.py --problems lane,braking  # the closed loops (~8 min)
     python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
     python bench/falsify.py --rates --problems lane,braking   # the controller criterion
+
+Each uses one core: on 2 cores run the two in parallel (under 20 min). Every sampler runs 10
+seeds (the closed loops 5); VerifAI's bo, at seconds a proposal, gets a budget of 30.
 
 Our campaigns run in batches (--batch, default 4) and stop after the batch holding the first
 counterexample; "simulations to the first counterexample" is its index + 1, as for the peers,
@@ -210,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--bo-budget", type=int, default=30, help="VerifAI bo costs seconds a sample"
     )
-    parser.add_argument("--bo-seeds", type=int, default=3, help="seeds for VerifAI bo")
+    parser.add_argument("--bo-seeds", type=int, default=10, help="seeds for VerifAI bo")
     parser.add_argument("--batch", type=int, default=4, help="our campaigns' batch size")
     parser.add_argument("--loop-seeds", type=int, default=5, help="seeds for lane and braking")
     parser.add_argument("--loop-budget", type=int, default=40, help="budget for lane, braking")
