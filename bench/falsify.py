@@ -213,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--bo-budget", type=int, default=30, help="VerifAI bo costs seconds a sample"
     )
-    parser.add_argument("--bo-seeds", type=int, default=10, help="seeds for VerifAI bo")
+    parser.add_argument("--bo-seeds", type=int, help="seeds for VerifAI bo (as --seeds)")
     parser.add_argument("--batch", type=int, default=4, help="our campaigns' batch size")
     parser.add_argument("--loop-seeds", type=int, default=5, help="seeds for lane and braking")
     parser.add_argument("--loop-budget", type=int, default=40, help="budget for lane, braking")
@@ -248,7 +248,8 @@ def main(argv: list[str] | None = None) -> int:
             for tool, sampler in entries:
                 slow = (tool, sampler) == ("verifai", "bo")
                 budget = args.loop_budget if loop else args.bo_budget if slow else args.budget
-                seeds = args.loop_seeds if loop else args.bo_seeds if slow else args.seeds
+                bo_seeds = args.seeds if args.bo_seeds is None else args.bo_seeds
+                seeds = args.loop_seeds if loop else bo_seeds if slow else args.seeds
                 t0 = time.perf_counter()
                 firsts = []
                 for seed in range(seeds):

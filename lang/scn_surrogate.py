@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from cegis.lang import ast
 from cegis.lang.analysis import Symbol
@@ -21,6 +22,8 @@ from cegis.lang.scn_base import CheckerBase, keyword
 from cegis.lang.units import div
 from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
+
+T = TypeVar("T")
 
 
 class SurrogateChecks(CheckerBase):
@@ -120,9 +123,30 @@ class SurrogateChecks(CheckerBase):
         scope: Scope,
         want: dict[str, Type],
     ) -> dict[str, tuple[rx.Expr, Type]]:
-        out: dict[str, tuple[rx.Expr, Type]] = {}
         if block is None:
-            return out
+            return {}
+        return self._equations(
+            block,
+            states,
+            lambda name: f"{name!r} is defined twice in {block.kind}",
+            lambda name: (
+                f"state {name!r} has no {block.kind} equation",
+                f"add `{name} = ...` to the {block.kind} block",
+            ),
+            lambda name, item: self._compile(scope, item.value, want.get(name), f"{name}"),
+        )
+
+    def _equations(
+        self,
+        block: ast.AssignBlock | ast.DynamicsBlock,
+        states: dict[str, Symbol],
+        twice: Callable[[str], str],
+        missing: Callable[[str], tuple[str, str | None]],
+        define: Callable[[str, Any], T],
+    ) -> dict[str, T]:
+        """One equation per state: `define` each, reporting unknown states, repeats (`twice`)
+        and, unless a name was misspelt, states left without one (`missing`)."""
+        out: dict[str, T] = {}
         misspelt = False
         for item in block.items:
             name = item.target.name
@@ -136,20 +160,13 @@ class SurrogateChecks(CheckerBase):
                 )
                 continue
             if name in out:
-                self.ctx.error(
-                    item.target.span, "E202", f"{name!r} is defined twice in {block.kind}"
-                )
+                self.ctx.error(item.target.span, "E202", twice(name))
                 continue
             self.ctx.refer(item.target.span, states[name])
-            out[name] = self._compile(scope, item.value, want.get(name), f"{name}")
+            out[name] = define(name, item)
         for name in states:
             if name not in out and not misspelt:
-                self.ctx.error(
-                    block.span,
-                    "E506",
-                    f"state {name!r} has no {block.kind} equation",
-                    f"add `{name} = ...` to the {block.kind} block",
-                )
+                self.ctx.error(block.span, "E506", *missing(name))
         return out
 
     def _dynamics(
@@ -163,23 +180,8 @@ class SurrogateChecks(CheckerBase):
         controls = {n: Binding(t, n) for n, t in self.actuators.items()}
         controls.update({n: Binding(t, n, s) for n, (t, s) in self.controls.items()})
         scope = self._scope({**bindings, **controls}, "states and controls")
-        out: dict[str, sc.Dynamics] = {}
-        misspelt = False
-        for item in block.items:
-            name = item.target.name
-            if name not in states:
-                misspelt = True
-                self.ctx.error(
-                    item.target.span,
-                    "E201",
-                    f"{name!r} is not a surrogate state",
-                    suggest(name, states, "states"),
-                )
-                continue
-            if name in out:
-                self.ctx.error(item.target.span, "E202", f"{name}' is defined twice")
-                continue
-            self.ctx.refer(item.target.span, states[name])
+
+        def define(name: str, item: Any) -> sc.Dynamics:
             state_t = self.states[name]
             want = of_dim(div(state_t.dim, (0, 1, 0))) if state_t.kind == "dim" else None
             rhs, disturbance = item.value, None
@@ -187,10 +189,15 @@ class SurrogateChecks(CheckerBase):
                 disturbance = self._disturbance(rhs.right, want)
                 rhs = rhs.left
             expr, _ = self._compile(scope, rhs, want, f"{name}'")
-            out[name] = sc.Dynamics(name, expr, disturbance)
-        for name in states:
-            if name not in out and not misspelt:
-                self.ctx.error(block.span, "E506", f"state {name!r} has no equation {name}' = ...")
+            return sc.Dynamics(name, expr, disturbance)
+
+        out = self._equations(
+            block,
+            states,
+            lambda name: f"{name}' is defined twice",
+            lambda name: (f"state {name!r} has no equation {name}' = ...", None),
+            define,
+        )
         return tuple(out[n] for n in states if n in out)
 
     def _disturbance(self, node: ast.ListExpr, want: Type | None) -> tuple[float, float] | None:

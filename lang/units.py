@@ -114,6 +114,15 @@ def dim_text(dim: Dim) -> str:
     return f"{top}/{part(down)}" if down else top
 
 
+def per_second(text: str) -> str:
+    """The unit of a rate of change of a quantity in `text`: "m" -> "m/s", "m/s" -> "m/s^2",
+    "m/s^2" -> "m/s^3" (the unit as written, not reduced to SI)."""
+    match = re.fullmatch(r"(.*)/s(?:\^(\d+))?", text)
+    if match is None:
+        return f"{text}/s"
+    return f"{match[1]}/s^{int(match[2] or 1) + 1}"
+
+
 def mul(a: Dim, b: Dim) -> Dim:
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 

@@ -9,6 +9,7 @@ the budget. Anything the peer library prints goes to stderr, never into the prot
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -52,3 +53,13 @@ class Channel:
 
     def done(self) -> None:
         self._out.write(json.dumps({"done": True}) + "\n")
+
+
+def serve(run: Callable[[dict, Channel], None]) -> None:
+    """The runner's main loop: `run` each job until it has found a counterexample (Found) or
+    spent its budget, then say it is done."""
+    channel = Channel()
+    for job in channel.jobs():
+        with contextlib.suppress(Found):
+            run(job, channel)
+        channel.done()

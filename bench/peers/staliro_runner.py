@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
-
-from protocol import Channel, Found
+from protocol import Channel, serve
 from staliro.optimizers import DualAnnealing, Optimizer, Sample, UniformRandom
 from staliro.signals import Interval
 
@@ -28,16 +26,8 @@ def run(job: dict, channel: Channel) -> None:
     optimizer = OPTIMIZERS[job["sampler"]](min_cost=0.0)
     bounds = [Interval(low, high) for low, high in job["bounds"]]
     params = Optimizer.Params(seed=job["seed"], budget=job["budget"], input_bounds=bounds)
-    with contextlib.suppress(Found):
-        optimizer.optimize(_Cost(channel.evaluator(job["budget"])), params)
-
-
-def main() -> None:
-    channel = Channel()
-    for job in channel.jobs():
-        run(job, channel)
-        channel.done()
+    optimizer.optimize(_Cost(channel.evaluator(job["budget"])), params)
 
 
 if __name__ == "__main__":
-    main()
+    serve(run)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import contextlib
 import random
 
 import numpy as np
-from protocol import Channel, Found
+from protocol import Channel, serve
 from verifai.features import Box, Feature, FeatureSpace
 from verifai.samplers import FeatureSampler
 
@@ -26,18 +25,10 @@ def run(job: dict, channel: Channel) -> None:
     sampler = FACTORIES[job["sampler"]](space)
     evaluate = channel.evaluator(job["budget"])
     feedback = None
-    with contextlib.suppress(Found):
-        while True:
-            sample = sampler.nextSample(feedback)
-            feedback = evaluate(list(sample.x))
-
-
-def main() -> None:
-    channel = Channel()
-    for job in channel.jobs():
-        run(job, channel)
-        channel.done()
+    while True:  # until the evaluator raises Found (counterexample or budget spent)
+        sample = sampler.nextSample(feedback)
+        feedback = evaluate(list(sample.x))
 
 
 if __name__ == "__main__":
-    main()
+    serve(run)

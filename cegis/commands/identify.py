@@ -41,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from cegis.lang import load
+    from cegis.lang.units import per_second
     from cegis.runtime.sim.identify import identify
 
     if args.episodes < 1:
@@ -67,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {'state':<8} {'max err':>10} {'p99 err':>10}   needed disturbance     declared")
         for s in result.states:
             unit = units.get(s.state, "")
-            rate = f"{unit}^2" if unit.endswith("/s") else f"{unit or '(unit)'}/s"
+            rate = per_second(unit or "(unit)")
             declared = f"[{s.declared[0]:.4g}, {s.declared[1]:.4g}]" if s.declared else "none"
             verdict = "ok" if s.holds else f"{s.outside} outside"
             print(
