@@ -83,6 +83,12 @@ SETTLE_TIME = 0.1  # s standing still before t = 0, so that the tyres' contacts 
 # s rolling at the initial speed before t = 0: right after a launch the brakes lag (measured:
 # 3.8 m/s^2 instead of 7.7 in the first 0.1 s, then an overshoot), after 0.3 s they do not
 ROLL_TIME = 0.3
+# A car held still (braking, or holding speed 0) below STILL_SPEED for STILL_TIME is put to
+# sleep: it stays stopped (the speed hold's reference drops to 0 when it brakes, and cars never
+# collide), and its held brakes would cost the solver as much as a moving car at every step.
+# Bullet's own rule waits 2 s; after 0.25 s the tyres have settled to within millimetres.
+STILL_SPEED = 0.01  # m/s
+STILL_TIME = 0.25  # s
 
 
 class Car:
@@ -115,6 +121,8 @@ class Car:
         self._drag = 0.0  # m/s^2, the rolling drag at the current speed
         self._sent_wheels: tuple | None = None  # the wheel motors' last settings
         self._sent_curvature: float | None = None  # the steering's last setting
+        self._still = 0.0  # s held still so far
+        self.asleep = False
         for joint in range(p.getNumJoints(self.body, physicsClientId=cid)):
             p.setJointMotorControl2(
                 self.body, joint, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=cid
@@ -174,10 +182,8 @@ class Car:
         # Damping is a property of the whole body, set on its base alone: given with a link's
         # mass, PyBullet would put that mass on the base. Its default would act as a drag of
         # about 0.5 m/s^2 at 12 m/s.
-        # Sleeping: a car that has stood still for a while (Bullet's 2 s) is left out of the
-        # physics until something wakes it. A stopped car stays stopped (the speed hold's
-        # reference drops to 0 when it brakes), and the held brakes would otherwise cost the
-        # solver its full iteration count at every step.
+        # Sleeping: a sleeping car is left out of the physics until something wakes it (see
+        # `before_step` for when a car is put to sleep).
         p.changeDynamics(
             self.body,
             -1,
@@ -195,6 +201,8 @@ class Car:
     def before_step(self, dt: float) -> None:
         """The low-level loops, once per physics step: the brakes, or the speed hold (a PI
         loop on the chassis speed, which the tyres' slip in turns would otherwise let drop)."""
+        if self.asleep:
+            return
         speed = self.speed()
         self._drag = ROLLING_DRAG * min(max((speed - 0.5) / 1.0, 0.0), 1.0)
         if self.brake_command > 0 or self.reference_speed <= 0:
@@ -205,6 +213,14 @@ class Car:
             self._hold_error += SPEED_HOLD_I * error * dt
             self._hold_push = SPEED_HOLD_P * error
         self._drive()
+        held = self.brake_command > 0 or self.reference_speed <= 0
+        self._still = self._still + dt if held and abs(speed) < STILL_SPEED else 0.0
+        if self._still >= STILL_TIME:
+            p = pybullet()
+            p.changeDynamics(
+                self.body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=self.cid
+            )
+            self.asleep = True
 
     def _drive(self) -> None:
         """Steering: the hinges at the Ackermann angles of the commanded mean angle (each front

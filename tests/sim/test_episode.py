@@ -117,3 +117,21 @@ def test_many_episodes_in_one_process_keep_memory_flat():
         episode()
     # A world rebuilt per episode used to keep 0.15 MB of PyBullet meshes each time.
     assert _rss_mb() - before < 2.0
+
+
+def test_a_car_held_by_its_brakes_sleeps_and_stays_put():
+    from cegis.runtime.sim.world import AgentSetup
+    from cegis.runtime.sim.worlds import StraightRoad
+
+    cid = client.reset(StraightRoad.physics_dt)
+    world = StraightRoad(cid, {"lanes": 3}, [AgentSetup("ego", "Car", {"lane": 1, "speed": 5.0})])
+    assert world.observables()["ego.speed"] == pytest.approx(5.0, abs=0.05)  # launched, t = 0
+    world.apply({"brake": 5.0})
+    world.advance(0.8)
+    assert not world.ego.asleep  # stopping
+    world.advance(1.0)
+    assert world.ego.asleep and abs(world.ego.speed()) < 0.01
+    stopped = world.ego.pose()
+    world.apply({"brake": 0.0})
+    world.advance(1.0)
+    assert world.ego.pose() == stopped
