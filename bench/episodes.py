@@ -136,11 +136,16 @@ def main() -> None:
     for world, ms in render_ms().items():
         print(f"render {world} 128x96: {ms:.2f} CPU-ms per frame")
     if not args.skip_parallel:
-        one = throughput("lane", 8, 1)
-        two = throughput("lane", 8, 2)
+        # Three rounds, one and two processes in turn: on a shared machine a single pair of
+        # few-second windows is at the mercy of a neighbour's burst.
+        rounds = [(throughput("lane", 8, 1), throughput("lane", 8, 2)) for _ in range(3)]
+        ratios = sorted(two / one for one, two in rounds)
+        one, two = rounds[[two / one for one, two in rounds].index(ratios[1])]
         print(
             f"lane episodes per minute: 1 process {one:.1f}, 2 processes {two:.1f} "
-            f"({two / one:.2f}x; goal >= 1.8x)"
+            f"({ratios[1]:.2f}x, median of 3 rounds: "
+            + ", ".join(f"{r:.2f}x" for r in ratios)
+            + "; goal >= 1.8x)"
         )
     if not args.skip_tables:
         print("lane_camera: worst |d_hat - d| (m) over 4 road positions, lane 1")
