@@ -7,13 +7,13 @@ one). The peers run in their own virtual environments (bash bench/peers/setup.sh
 subprocesses that speak JSON lines (bench/peers/protocol.py); a peer whose environment is
 missing is left out with a note.
 
-    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~18 min)
-    python bench/falsify.py --problems lane,braking  # the closed loops (~8 min)
+    python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~16 min)
+    python bench/falsify.py --problems lane,braking  # the closed loops (~12 min)
     python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
     python bench/falsify.py --rates --problems lane,braking   # the controller criterion
 
 Each uses one core: on 2 cores run the two in parallel (under 20 min). Every sampler runs 10
-seeds (the closed loops 5); VerifAI's bo, at seconds a proposal, gets a budget of 30.
+seeds; VerifAI's bo, at seconds a proposal, gets a budget of 30.
 
 Our campaigns run in batches (--batch, default 4) and stop after the batch holding the first
 counterexample; "simulations to the first counterexample" is its index + 1, as for the peers,
@@ -21,12 +21,14 @@ which propose one sample at a time (a batch can only delay an adaptive sampler's
 
 Chasing cars (CC1-CC5) follow the competition's Simulink model and its "instance 2" inputs (see
 runtime/falsify/chasing_cars.py); uniform random inputs violate CC1 about 1% of the time, CC2
-1.5%, CC3 3%, CC4 never (1500 samples) and CC5 1%. VerifAI's halton sampler is the plain
-Halton sequence (not scrambled): the same points for every seed; its first point puts every
-brake input at 1/p for the primes p = 73..173, which falsifies CC1 at once.
+1.5%, CC3 3%, CC4 never (1500 samples) and CC5 1%, bang-bang ones (a random corner of the input
+box, 300 of them: what the corners sampler tries) CC1 26%, CC2 11%, CC3 64%, CC4 never, CC5
+0.3%. VerifAI's halton sampler is the plain Halton sequence (not scrambled): the same points for
+every seed; its first point puts every brake input at 1/p for the primes p = 73..173, which
+falsifies CC1 at once (and its first point also falsifies braking).
 
-Closed-loop problems (lane, braking) run the scenarios at a 64x48 camera, with fewer seeds and
-a smaller budget: pass them with --problems lane,braking. Their controllers were chosen by a
+Closed-loop problems (lane, braking) run the scenarios at a 64x48 camera, with a smaller
+budget: pass them with --problems lane,braking. Their controllers were chosen by a
 criterion fixed before any sampler was compared on them: the first of CANDIDATES whose
 violation rate (any spec) over 60 uniform random scenario samples (seed 1000) lies in [5%, 20%].
 Measured with `--rates` (lead's simulator as of the sim_ready flag): lane keeping with
@@ -56,7 +58,7 @@ from cegis.runtime.falsify.store import Store
 
 HERE = Path(__file__).parent
 VENVS = HERE / ".venvs"
-OURS = ["random", "halton", "sobol", "cross-entropy", "annealing", "bayesian"]
+OURS = ["random", "halton", "sobol", "corners", "cross-entropy", "annealing", "bayesian"]
 PEERS = {
     "verifai": ["random", "halton", "ce", "mab", "bo"],
     "staliro": ["UniformRandom", "DualAnnealing"],
@@ -74,7 +76,7 @@ CANDIDATES = {
 }
 RATE_SAMPLES, RATE_SEED, RATE_WINDOW = 60, 1000, (0.05, 0.20)
 CLOSED_LOOPS = {"lane": CANDIDATES["lane"][0], "braking": CANDIDATES["braking"][0]}
-# An episode costs about a second: the closed loops run fewer seeds and leave out VerifAI's bo
+# An episode costs about a second: the closed loops run a smaller budget and leave out VerifAI's bo
 # (seconds per proposal on top).
 LOOP_LEFT_OUT = {("verifai", "bo"), ("cegis", "sobol")}
 
@@ -215,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--bo-seeds", type=int, help="seeds for VerifAI bo (as --seeds)")
     parser.add_argument("--batch", type=int, default=4, help="our campaigns' batch size")
-    parser.add_argument("--loop-seeds", type=int, default=5, help="seeds for lane and braking")
+    parser.add_argument("--loop-seeds", type=int, default=10, help="seeds for lane and braking")
     parser.add_argument("--loop-budget", type=int, default=40, help="budget for lane, braking")
     parser.add_argument("--tools", default="cegis,verifai,staliro", help="which tools to run")
     parser.add_argument("--json", type=Path, help="also write the raw results here")

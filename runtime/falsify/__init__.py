@@ -1,6 +1,6 @@
 """Falsification campaigns: the verifier of Algorithm 1.
 
-- samplers/  one propose/observe interface and its registry (random, halton, sobol,
+- samplers/  one propose/observe interface and its registry (random, halton, sobol, corners,
              cross-entropy, annealing, bayesian); search.py runs one per spec, in turns;
 - problem.py the seam a campaign searches (a space, specs, params -> robustness and trace) and
              the worker function; problems.py: a scenario's closed loop, benchmark functions;

@@ -98,17 +98,17 @@ def test_unknown_sampler_is_a_user_error_listing_the_choices():
 
 
 def test_a_user_sampler_registers_without_touching_the_campaign():
-    class Corner(Sampler):
+    class Origin(Sampler):
         def _propose_points(self, n):
             return np.zeros((n, self.encoding_.dim))
 
-    register_sampler("corner", Corner)
+    register_sampler("origin", Origin)
     try:
-        search = PerSpecSearch("corner", SPACE, ["a"], seed=0)
+        search = PerSpecSearch("origin", SPACE, ["a"], seed=0)
         batch = search.propose(2)
         assert batch[0]["d0"] == -0.4 and batch[0]["car"] == "sedan"
     finally:
-        del SAMPLERS["corner"]
+        del SAMPLERS["origin"]
     with pytest.raises(TypeError):
         register_sampler("bad", object)
 
@@ -186,3 +186,14 @@ def test_annealing_without_patience_never_restarts():
     for _ in range(30):
         sampler.observe(sampler.propose(4), [1.0] * 4)
     assert sampler.restarts_ == 0 and sampler.temperature_ < 0.1
+
+
+def test_corners_come_first_and_distinct_then_sobol_points_carry_on():
+    space = ParamSpace((Param("a", Range(0.0, 2.0)), Param("car", Options(("x", "y", "z")))))
+    batch = make_sampler("corners", space, seed=0).propose(16)
+    at_bound = [a["a"] in (0.0, 2.0) for a in batch]
+    # 2 x 3 corners, every other proposal from the first, then Sobol points only
+    assert at_bound == [True, False] * 6 + [False] * 4
+    assert len({(a["a"], a["car"]) for a, c in zip(batch, at_bound, strict=True) if c}) == 6
+    every = make_sampler("corners", space, seed=0, share=1.0).propose(6)
+    assert all(a["a"] in (0.0, 2.0) for a in every)

@@ -15,13 +15,19 @@ from cegis.runtime.falsify.samplers.annealing import AnnealingSampler
 from cegis.runtime.falsify.samplers.base import Assignment, Sampler
 from cegis.runtime.falsify.samplers.bayesian import BayesianSampler
 from cegis.runtime.falsify.samplers.cross_entropy import CrossEntropySampler
-from cegis.runtime.falsify.samplers.sequences import HaltonSampler, RandomSampler, SobolSampler
+from cegis.runtime.falsify.samplers.sequences import (
+    CornersSampler,
+    HaltonSampler,
+    RandomSampler,
+    SobolSampler,
+)
 from cegis.runtime.scenario import ParamSpace
 
 SAMPLERS: dict[str, type[Sampler]] = {
     "random": RandomSampler,
     "halton": HaltonSampler,
     "sobol": SobolSampler,
+    "corners": CornersSampler,
     "cross-entropy": CrossEntropySampler,
     "annealing": AnnealingSampler,
     "bayesian": BayesianSampler,
@@ -57,6 +63,7 @@ __all__ = [
     "AnnealingSampler",
     "Assignment",
     "BayesianSampler",
+    "CornersSampler",
     "CrossEntropySampler",
     "HaltonSampler",
     "RandomSampler",

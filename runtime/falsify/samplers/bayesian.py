@@ -14,6 +14,7 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 from threadpoolctl import threadpool_limits
 
 from cegis.runtime.falsify.samplers.base import Sampler
+from cegis.runtime.falsify.samplers.sequences import qmc_points
 from cegis.runtime.scenario import ParamSpace
 
 #: Standard deviations (cube units) of the local candidates' steps, drawn in equal shares.
@@ -72,10 +73,7 @@ class BayesianSampler(Sampler):
             first = n
         chosen = []
         if first:
-            with warnings.catch_warnings():
-                # Sobol's balance warning for n not a power of two: the sequence is still valid.
-                warnings.simplefilter("ignore", UserWarning)
-                chosen.append(self.design_.random(first))
+            chosen.append(qmc_points(self.design_, first))
         if n - first:
             # The matrices are tiny: BLAS threads only contend with the episodes' workers.
             with threadpool_limits(limits=1):
