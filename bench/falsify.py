@@ -7,13 +7,15 @@ one). The peers run in their own virtual environments (bash bench/peers/setup.sh
 subprocesses that speak JSON lines (bench/peers/protocol.py); a peer whose environment is
 missing is left out with a note.
 
+    python bench/falsify.py --problems all --jobs 2  # everything, on 2 cores (~15 min)
     python bench/falsify.py                          # CC1-CC5, branin, hartmann6 (~16 min)
     python bench/falsify.py --problems lane,braking  # the closed loops (~12 min)
     python bench/falsify.py --seeds 3 --problems CC1,branin --budget 100
+    python bench/falsify.py --first-seed 10                  # other seeds, same problems
     python bench/falsify.py --rates --problems lane,braking   # the controller criterion
 
-Each uses one core: on 2 cores run the two in parallel (under 20 min). Every sampler runs 10
-seeds; VerifAI's bo, at seconds a proposal, gets a budget of 30.
+Without --jobs the bench uses one core. Every sampler runs 10 seeds; VerifAI's bo, at seconds
+a proposal, gets a budget of 30.
 
 Our campaigns run in batches (--batch, default 4) and stop after the batch holding the first
 counterexample; "simulations to the first counterexample" is its index + 1, as for the peers,
@@ -64,6 +66,10 @@ PEERS = {
     "staliro": ["UniformRandom", "DualAnnealing"],
 }
 DEFAULT_PROBLEMS = "CC1,CC2,CC3,CC4,CC5,branin,hartmann6"
+ALL_PROBLEMS = DEFAULT_PROBLEMS + ",lane,braking"
+# With --jobs, problems start longest first (seconds on one core, measured: 442, 374, 363, 332,
+# 154, 107, 63, 39, 34), so that the processes finish together.
+LONGEST_FIRST = ["lane", "CC2", "CC4", "braking", "CC5", "CC1", "hartmann6", "branin", "CC3"]
 # Closed loops at a 64x48 camera: the scenario's controller with these parameters (SI). A
 # falsification benchmark needs a controller that is safe on most of the space, so each loop's
 # controller is the first of its CANDIDATES (listed before any sampler was compared) whose
@@ -209,8 +215,10 @@ def summarize(firsts: list[int | None]) -> tuple[float, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", default=DEFAULT_PROBLEMS)
+    parser.add_argument("--problems", default=DEFAULT_PROBLEMS, help='names, or "all"')
+    parser.add_argument("--jobs", type=int, default=1, help="problems run in this many processes")
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds run from this one on")
     parser.add_argument("--budget", type=int, default=200)
     parser.add_argument(
         "--bo-budget", type=int, default=30, help="VerifAI bo costs seconds a sample"
@@ -228,7 +236,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.rates:
         return measure_rates([p for p in args.problems.split(",") if p in CANDIDATES])
 
-    problems = args.problems.split(",")
+    problems = (ALL_PROBLEMS if args.problems == "all" else args.problems).split(",")
+    if args.jobs > 1:
+        return run_jobs(problems, args)
     tools = args.tools.split(",")
     peers = {}
     for name in (p for p in PEERS if p in tools):
@@ -254,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
                 seeds = args.loop_seeds if loop else bo_seeds if slow else args.seeds
                 t0 = time.perf_counter()
                 firsts = []
-                for seed in range(seeds):
+                for seed in range(args.first_seed, args.first_seed + seeds):
                     if tool == "cegis":
                         firsts.append(run_ours(problem, sampler, seed, budget, args.batch))
                     else:
@@ -292,6 +302,38 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     return 0
+
+
+def run_jobs(problems: list[str], args: argparse.Namespace) -> int:
+    """Each problem in a process of its own, `args.jobs` at a time (longest first); their rows
+    are printed as each finishes, then the one table over all."""
+    order = sorted(problems, key=lambda p: LONGEST_FIRST.index(p) if p in LONGEST_FIRST else 99)
+    passed = ["--seeds", args.seeds, "--first-seed", args.first_seed, "--budget", args.budget]
+    passed += ["--bo-budget", args.bo_budget, "--batch", args.batch, "--tools", args.tools]
+    passed += ["--loop-seeds", args.loop_seeds, "--loop-budget", args.loop_budget]
+    if args.bo_seeds is not None:
+        passed += ["--bo-seeds", args.bo_seeds]
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory() as folder:
+
+        def one(problem: str) -> list[dict]:
+            out = Path(folder) / f"{problem}.json"
+            command = [sys.executable, __file__, "--problems", problem, "--json", str(out)]
+            done = subprocess.run(
+                command + [str(a) for a in passed], capture_output=True, text=True, check=False
+            )
+            rows = done.stdout.split("\ntotal ")[0].strip()
+            print(rows if done.returncode == 0 else done.stderr.strip(), flush=True)
+            return json.loads(out.read_text()) if done.returncode == 0 else []
+
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            results = dict(zip(order, pool.map(one, order), strict=True))
+    rows = [row for problem in problems for row in results[problem]]
+    print(f"total {time.perf_counter() - started:.0f} s on {args.jobs} processes")
+    print_table(rows)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    return 0 if all(results.values()) else 1
 
 
 def print_table(rows: list[dict]) -> None:
