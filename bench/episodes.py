@@ -18,8 +18,6 @@ import statistics
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -31,16 +29,15 @@ def _scenario(name: str):
 
 def episode_cpu(name: str, episodes: int, seed: int) -> list[float]:
     """CPU seconds of `episodes` episodes with random parameters (initial controller)."""
-    from cegis.runtime.falsify.encoding import CubeEncoding
+    from cegis.runtime.falsify.samplers import RandomSampler
     from cegis.runtime.sim.episode import run_episode
 
     scenario = _scenario(name)
-    rng = np.random.default_rng(seed)
-    encoding = CubeEncoding(scenario.params)
+    draws = RandomSampler(scenario.params, seed)
     run_episode(scenario, scenario.params.defaults(), {})  # warm-up: imports, weights
     times = []
     for _ in range(episodes):
-        params = scenario.params.complete(encoding.decode(rng.random(encoding.dim)))
+        params = draws.propose(1)[0]
         start = time.process_time()
         run_episode(scenario, params, {})
         times.append(time.process_time() - start)

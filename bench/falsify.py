@@ -308,20 +308,18 @@ def run_jobs(problems: list[str], args: argparse.Namespace) -> int:
     """Each problem in a process of its own, `args.jobs` at a time (longest first); their rows
     are printed as each finishes, then the one table over all."""
     order = sorted(problems, key=lambda p: LONGEST_FIRST.index(p) if p in LONGEST_FIRST else 99)
-    passed = ["--seeds", args.seeds, "--first-seed", args.first_seed, "--budget", args.budget]
-    passed += ["--bo-budget", args.bo_budget, "--batch", args.batch, "--tools", args.tools]
-    passed += ["--loop-seeds", args.loop_seeds, "--loop-budget", args.loop_budget]
-    if args.bo_seeds is not None:
-        passed += ["--bo-seeds", args.bo_seeds]
+    own = {"problems", "jobs", "json", "rates"}  # set per process here, or not for a process
+    passed = []
+    for name, value in vars(args).items():
+        if name not in own and value is not None:
+            passed += [f"--{name.replace('_', '-')}", str(value)]
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as folder:
 
         def one(problem: str) -> list[dict]:
             out = Path(folder) / f"{problem}.json"
             command = [sys.executable, __file__, "--problems", problem, "--json", str(out)]
-            done = subprocess.run(
-                command + [str(a) for a in passed], capture_output=True, text=True, check=False
-            )
+            done = subprocess.run(command + passed, capture_output=True, text=True, check=False)
             rows = done.stdout.split("\ntotal ")[0].strip()
             print(rows if done.returncode == 0 else done.stderr.strip(), flush=True)
             return json.loads(out.read_text()) if done.returncode == 0 else []

@@ -170,13 +170,11 @@ def _follower(ahead: list[Piece], y0: float) -> list[Piece]:
             continue
         guards = GUARDS[mode]
         first, target = math.inf, mode
+        so, sa = t - mine[0], t - piece[0]
         if not mine[4] and not piece[4]:
             # Both polynomial: gap(s) = g0 + g1 s + g2 s^2 exactly on this stretch.
-            so, sa = t - mine[0], t - piece[0]
-            g0 = (mine[1] + so * (mine[2] + mine[3] * so)) - (
-                piece[1] + sa * (piece[2] + piece[3] * sa)
-            )
-            g1 = (mine[2] + 2.0 * mine[3] * so) - (piece[2] + 2.0 * piece[3] * sa)
+            g0 = _position(mine, so) - _position(piece, sa)
+            g1 = _rate(mine, so) - _rate(piece, sa)
             g2 = mine[3] - piece[3]
             for sense, threshold, nxt in guards:
                 c = sense * (g0 - threshold)
@@ -185,7 +183,6 @@ def _follower(ahead: list[Piece], y0: float) -> list[Piece]:
                     first, target = s, nxt
         else:
             # An exponential piece: check the guards every CHECK s, then locate the crossing.
-            so, sa = t - mine[0], t - piece[0]
             s0, gap0 = 0.0, _position(mine, so) - _position(piece, sa)
             while s0 < span and first == math.inf:
                 s1 = min(span, s0 + CHECK)

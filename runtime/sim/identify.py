@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cegis.runtime.expr import Compare, evaluate, free_names
-from cegis.runtime.falsify.encoding import CubeEncoding
+from cegis.runtime.falsify.samplers import RandomSampler
 from cegis.runtime.mtl.formula import (
     UNBOUNDED,
     Always,
@@ -95,11 +95,10 @@ def sample_traces(
     """`episodes` simulator traces with random parameters and controller gains (uniform in
     their bounds, or the template's initial values)."""
     rng = np.random.default_rng(seed)
-    encoding = CubeEncoding(scenario.params)
+    draws = RandomSampler(scenario.params, rng)  # shares rng with the gains below
     traces = []
     for i in range(episodes):
-        # A uniform point of the cube is a draw from the declared distributions.
-        params = scenario.params.complete(encoding.decode(rng.random(encoding.dim)))
+        params = draws.propose(1)[0]
         gains = {p.name: float(rng.uniform(p.low, p.high)) for p in scenario.controller.params}
         if not random_gains:
             gains = scenario.controller.initial()

@@ -205,7 +205,8 @@ class Car:
             return
         speed = self.speed()
         self._drag = ROLLING_DRAG * min(max((speed - 0.5) / 1.0, 0.0), 1.0)
-        if self.brake_command > 0 or self.reference_speed <= 0:
+        held = self.brake_command > 0 or self.reference_speed <= 0
+        if held:
             self.reference_speed = max(0.0, speed) if self.brake_command > 0 else 0.0
             self._hold_error = self._hold_push = 0.0
         else:
@@ -213,7 +214,6 @@ class Car:
             self._hold_error += SPEED_HOLD_I * error * dt
             self._hold_push = SPEED_HOLD_P * error
         self._drive()
-        held = self.brake_command > 0 or self.reference_speed <= 0
         self._still = self._still + dt if held and abs(speed) < STILL_SPEED else 0.0
         if self._still >= STILL_TIME:
             p = pybullet()

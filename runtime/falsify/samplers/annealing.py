@@ -77,15 +77,14 @@ class AnnealingSampler(Sampler):
         spread = float(np.std(self.seen_)) if len(self.seen_) > 1 else 1.0
         spread = spread if spread > 0 else 1.0
         valid = ~np.isnan(values)
-        if valid.any() and np.nanmin(values) < self.best_value_:
-            best = int(np.nanargmin(np.where(valid, values, np.inf)))
+        best = int(np.argmin(np.where(valid, values, np.inf))) if valid.any() else None
+        if best is not None and values[best] < self.best_value_:
             self.best_, self.best_value_ = points[best].copy(), float(values[best])
             self.stall_ = 0
         else:
             self.stall_ += len(values)
         if self.current_ is None:
-            if valid.any():
-                best = int(np.nanargmin(np.where(valid, values, np.inf)))
+            if best is not None:
                 self.current_, self.current_value_ = points[best].copy(), float(values[best])
             return
         for point, value in zip(points, values, strict=True):
