@@ -65,9 +65,7 @@ class LocalEngine(Engine):
     kind = "local"
 
     def __init__(self, workers: int | None = None) -> None:
-        self.capacity = workers or default_workers()
-        if self.capacity < 1:
-            raise CegisError(f"--workers must be at least 1, got {self.capacity}")
+        self.capacity = default_workers() if workers is None else workers
         self.executor = self._pool()
 
     def _pool(self) -> ProcessPoolExecutor:
@@ -104,7 +102,7 @@ class DaskEngine(Engine):
         try:
             if scheduler is None:
                 self._cluster = LocalCluster(
-                    n_workers=workers or default_workers(),
+                    n_workers=default_workers() if workers is None else workers,
                     threads_per_worker=1,
                     processes=True,
                     host="127.0.0.1",

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.analysis import explain, shown, violation_rate, write_csv
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig, CampaignResult
 from cegis.runtime.falsify.executors import open_engine
@@ -30,6 +31,10 @@ class Execution:
     scheduler: str | None = None  # a Dask scheduler address
     camera_size: tuple[int, int] | None = None  # (width, height) for quick low-res runs
     progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.workers is not None and self.workers < 1:
+            raise CegisError(f"--workers must be at least 1, got {self.workers}")
 
 
 def falsify(

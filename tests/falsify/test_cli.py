@@ -75,6 +75,7 @@ def test_a_campaign_writes_its_summary_table_and_store_and_resumes(scenario, tmp
         (["--controller", "p1=abc"], "p1='abc' is not a number"),
         (["--sampler", "bo"], "unknown sampler 'bo'"),
         (["--budget", "0"], "--budget must be at least 1"),
+        (["--workers", "0"], "--workers must be at least 1"),
         (["--camera", "big"], "is not WIDTHxHEIGHT"),
         (["--resume"], "no campaign to resume"),
         (["--executor", "local", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler needs"),
