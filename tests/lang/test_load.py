@@ -89,18 +89,20 @@ def test_braking_scenario(braking):
     follower = next(a for a in braking.agents if a.name == "follower")
     assert follower.placement.relation == "behind"
     c = braking.controller
-    assert c.param_names == ("p1", "p2")
+    assert c.param_names == ("p1", "p2", "p3")
     assert (c.params[0].unit, c.params[0].initial) == ("m", 25.0)
     assert (c.params[1].low, c.params[1].high, c.params[1].initial) == (0.0, 15.0, 7.02)
     ((target, law),) = c.law
     assert target == "brake"
-    env = {"p1": 25.0, "p2": 7.0, "v_hat": 12.0}
-    # v^2 / (2 (d_hat - 1.5 m)) + 0.3 m/s^2: stop 1.5 m before the cones, and come to rest
-    assert rx.evaluate(law, {**env, "d_hat": 20.0}) == pytest.approx(144 / (2 * 18.5) + 0.3)
-    assert rx.evaluate(law, {**env, "d_hat": 30.0}) == pytest.approx(5.0)  # (12 - 7) / 1 s
+    env = {"p1": 25.0, "p2": 7.0, "p3": 1.5, "v_hat": 8.0}
+    # v^2 / (2 (d_hat - p3)) + 0.3 m/s^2: stop p3 before the cones, and come to rest
+    assert rx.evaluate(law, {**env, "d_hat": 20.0}) == pytest.approx(64 / (2 * 18.5) + 0.3)
+    assert rx.evaluate(law, {**env, "d_hat": 5.0}) == pytest.approx(2.5)  # at most 2.5 m/s^2
+    assert rx.evaluate(law, {**env, "d_hat": 30.0}) == pytest.approx(1.0)  # (8 - 7) / 1 s
     assert rx.evaluate(law, {**env, "d_hat": math.inf}) == 0.0
-    assert braking.observe == {"d_car": rx.Name("follower.gap")}
-    assert [s.name for s in braking.surrogate.specs] == ["no_collision"]  # phi_M
+    assert braking.observe == {}  # the follower's gap is a surrogate state
+    assert braking.surrogate.alpha["d_car"] == rx.Name("follower.gap")
+    assert [s.name for s in braking.surrogate.specs] == ["no_collision", "not_rear_ended"]
     assert [s.name for s in braking.specs] == ["no_collision", "not_rear_ended"]  # phi_S
     assert braking.surrogate.perceive[0].error_inputs == ("d",)
 
@@ -119,9 +121,9 @@ def test_other_distributions_and_disturbance(tmp_path):
     text = text.replace('"../specs/braking.mtl"', '"s.mtl"')
     text = text.replace("gap0      = Range(8, 16) m", "gap0 = Normal(12, 2, 8, 16) m")
     text = text.replace("param car_hue   = Range(0, 1)", "param car_hue   = Options([0, 0.5, 1])")
-    text = text.replace("d' = -v + [-0.2, 0.2]", "d' = -v + [-0.5, 0.5]")
+    text = text.replace("d'     = -v + [-0.12, 0.12]", "d' = -v + [-0.5, 0.5]")
     text = text.replace("require no_collision, not_rear_ended", "require ok")
-    text = text.replace("require no_collision ", "require ok ")
+    text = text.replace("require no_collision, not_rear_ended  #", "require ok  #")
     (tmp_path / "b.scn").write_text(text)
     scenario = load(tmp_path / "b.scn")
     assert scenario.params["gap0"].distribution == Normal(12.0, 2.0, 8.0, 16.0)

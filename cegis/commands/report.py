@@ -1,0 +1,32 @@
+"""`cegis report DIR`: render DIR/report.html again from a check run's folder."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cegis.diagnostics import CegisError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("run", metavar="DIR", help="the folder `cegis check` wrote")
+    parser.add_argument(
+        "--scenario", help="the .scn file, if it is no longer where the run recorded it"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from cegis.runtime.report.html import write_report
+
+    root = Path(args.run)
+    if not root.is_dir():
+        raise CegisError(f"{root}: no such run folder")
+    scenario = None
+    if args.scenario:
+        if not Path(args.scenario).is_file():
+            raise CegisError(f"{args.scenario}: no such scenario file")
+        from cegis.lang import load
+
+        scenario = load(args.scenario)
+    print(f"wrote {write_report(root, scenario)}")
+    return 0

@@ -1,0 +1,288 @@
+"""Algorithm 1 of the paper: counterexample-guided synthesis of a perception model and control.
+
+    model <- h*_M (E = {0}); p <- the template's initial values; Xi* <- {}
+    repeat
+        synthesize p on the surrogate against the model      (failure: synthesis_infeasible)
+        falsify p on the simulator, a full campaign          (none found: success)
+        classify the counterexamples; did any leave the model? (none did: model_unchanged)
+        Xi* <- Xi* + counterexamples; model <- learn(Xi*)
+    until max_iterations                                     (failure: max_iterations)
+
+Every step reads its inputs from the run folder and writes its output there before the next step
+starts (see rundir), so the loop always continues from what is on disk: a resumed run and an
+uninterrupted one take the same values, and a run killed at any moment loses at most the step in
+flight (a falsification campaign resumes sample by sample).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, replace
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cegis.runtime.falsify.campaign import CampaignConfig
+from cegis.runtime.falsify.run import Execution, falsify
+from cegis.runtime.falsify.store import Store
+from cegis.runtime.loop.classify import classify, count
+from cegis.runtime.loop.rundir import RESULT, RunDir, read_json, write_json
+from cegis.runtime.scenario import Scenario
+from cegis.runtime.sim.episode import run_episode
+from cegis.runtime.surrogate.error_model import ErrorModel, load
+from cegis.runtime.surrogate.learn import coverage, fit_model
+from cegis.runtime.synthesis import synthesize
+from cegis.runtime.trace import Trace
+
+#: Where the loop's phases report: (phase, iteration, record so far).
+Listener = Callable[[str, int, dict[str, Any]], None]
+
+
+@dataclass(frozen=True)
+class CheckOptions:
+    """What a check run needs besides the scenario. `seed` and `max_iterations` define the run's
+    results; `execution` only where the episodes run."""
+
+    seed: int = 0
+    max_iterations: int = 10
+    execution: Execution = Execution()
+    resume: bool = False
+
+
+def derived_seed(seed: int, iteration: int, step: str) -> int:
+    """The seed of one step of one iteration, a pure function of the run's seed."""
+    key = {"synthesize": 1, "falsify": 2, "learn": 3}[step]
+    return int(np.random.SeedSequence([seed, iteration, key]).generate_state(1)[0])
+
+
+def identity(scenario: Scenario, options: CheckOptions) -> dict[str, Any]:
+    """What a resumed run must match: the scenario's content, the seed, the cap, the version."""
+    return {
+        "scenario": str(Path(scenario.source).resolve()),
+        "scenario_sha256": scenario_digest(scenario),
+        "seed": options.seed,
+        "max_iterations": options.max_iterations,
+        "cegis": version("cegis"),
+    }
+
+
+def scenario_digest(scenario: Scenario) -> str:
+    return hashlib.sha256(Path(scenario.source).read_bytes()).hexdigest()
+
+
+def check(
+    scenario: Scenario, out: str | Path, options: CheckOptions, on_phase: Listener | None = None
+) -> dict[str, Any]:
+    """Run (or resume) Algorithm 1 in the folder `out`; returns the result.json record."""
+    run = RunDir(out)
+    run.prepare(identity(scenario, options), options.resume)
+    started = time.perf_counter()
+    controller = scenario.controller.initial()
+    model = ErrorModel()
+    pool: list[Trace] = []
+    iterations: list[dict[str, Any]] = []
+    status, reason = "failure", "max_iterations"
+    tell = on_phase or (lambda phase, k, record: None)
+    for k in range(1, options.max_iterations + 1):
+        step = _Iteration(scenario, run, k, options, tell)
+        record = step.synthesis(model, controller)
+        iterations.append(record)
+        if record["synthesis"]["status"] != "success":
+            status, reason = "failure", "synthesis_infeasible"
+            step.finish(record)
+            break
+        controller = step.controller
+        found = step.falsification(controller, record)
+        if not found:
+            step.keep_worst_trace(controller)
+            status, reason = step.verdict(record)
+            step.finish(record)
+            break
+        model, changed = step.learning(model, pool, found, controller, record)
+        step.finish(record)
+        if not changed:
+            status, reason = "failure", "model_unchanged"
+            break
+    result = _result(scenario, options, status, reason, controller, iterations, run)
+    result["time_s"] = round(time.perf_counter() - started, 3)
+    write_json(run.root / RESULT, result)
+    return result
+
+
+class _Iteration:
+    """One pass of the loop's body, each step persisted before the next."""
+
+    def __init__(
+        self, scenario: Scenario, run: RunDir, k: int, options: CheckOptions, tell: Listener
+    ) -> None:
+        self.scenario = scenario
+        self.folder = run.iteration(k)
+        self.root = run.root
+        self.k = k
+        self.options = options
+        self.tell = tell
+        self.controller: dict[str, float] = {}
+        self.samples: list = []
+
+    def synthesis(self, model: ErrorModel, current: Mapping[str, float]) -> dict[str, Any]:
+        """Synthesize p against `model` (or reuse this iteration's stored synthesis)."""
+        path = self.folder / "synthesis.json"
+        record = read_json(path)
+        if record is None:
+            self.tell("synthesis", self.k, {})
+            seed = derived_seed(self.options.seed, self.k, "synthesize")
+            result = synthesize(self.scenario, model, dict(current), seed=seed)
+            write_json(path, result.to_json(self.scenario))
+            record = read_json(path)
+        template = self.scenario.controller
+        self.controller = {p.name: record["controller"][p.name] * p.scale for p in template.params}
+        summary = {
+            "iteration": self.k,
+            "controller": dict(record["controller"]),
+            "synthesis": record,
+            "times": {"synthesis_s": record.get("time_s")},
+        }
+        self.tell("synthesized", self.k, summary)
+        return summary
+
+    def falsification(self, controller: Mapping[str, float], record: dict[str, Any]) -> list:
+        """A full campaign against p; returns the counterexamples (sample, trace) pairs."""
+        settings = self.scenario.falsify
+        config = CampaignConfig(
+            sampler=settings.sampler,
+            budget=settings.budget,
+            seed=derived_seed(self.options.seed, self.k, "falsify"),
+        )
+        out = self.folder / "falsify"
+        resume = (out / "store.sqlite").exists()
+        self.tell("falsification", self.k, record)
+        result, summary = falsify(
+            self.scenario, controller, out, config, self.options.execution, resume
+        )
+        record["falsification"] = {
+            key: summary[key]
+            for key in (
+                "sampler",
+                "seed",
+                "budget",
+                "simulations",
+                "errors",
+                "counterexamples",
+                "min_robustness",
+                "violation_rate",
+                "rules",
+                "elapsed_s",
+            )
+        }
+        record["times"]["falsification_s"] = summary["elapsed_s"]
+        self.samples = result.samples
+        with Store(out / "store.sqlite") as store:
+            traces = {i: store.trace(i) for i in (s.index for s in result.counterexamples)}
+        return [(sample, traces[sample.index]) for sample in result.counterexamples]
+
+    def keep_worst_trace(self, controller: Mapping[str, float]) -> None:
+        """A campaign without counterexamples stores no trace: simulate its lowest-robustness
+        sample again (episodes are deterministic) so the report can show how close it came."""
+        path = self.folder / "worst_trace.json"
+        ran = [s for s in self.samples if s.status == "ok" and s.robustness]
+        if path.is_file() or not ran:
+            return
+        worst = min(ran, key=lambda s: min(s.robustness.values()))
+        trace = run_episode(self.scenario, worst.params, dict(controller))
+        write_json(path, trace.to_json())
+
+    def verdict(self, record: dict[str, Any]) -> tuple[str, str]:
+        """No counterexample: success, unless some simulations failed (no verdict on those)."""
+        if record["falsification"]["errors"]:
+            return "inconclusive", "simulation_errors"
+        return "success", "no_counterexample"
+
+    def learning(
+        self,
+        model: ErrorModel,
+        pool: list[Trace],
+        found: list,
+        controller: Mapping[str, float],
+        record: dict[str, Any],
+    ) -> tuple[ErrorModel, bool]:
+        """Classify the new counterexamples against the model synthesis assumed, add them to
+        Xi*, learn the model from all of Xi*; `changed` is whether any new perception sample
+        lay outside the previous model (if none did, learning cannot change the outcome)."""
+        self.tell("learning", self.k, record)
+        started = time.perf_counter()
+        settings = self.scenario.learn
+        region = settings.region
+        traces = [trace for _, trace in found]
+        classes = [
+            classify(self.scenario, trace, sample.violated_specs, model, controller, region)
+            for sample, trace in found
+        ]
+        held_out = coverage(model, self.scenario, traces, region=region)
+        changed = any(inside < total for inside, total in held_out.values())
+        pool.extend(traces)
+        path = self.folder / "model.json"
+        if not path.is_file():
+            learn = replace(settings, seed=derived_seed(self.options.seed, self.k, "learn"))
+            runs = [str(self.root / f"iter-{i:02d}" / "falsify") for i in range(1, self.k + 1)]
+            fit_model(self.scenario, pool, learn, runs).save(path)
+        learned = load(path)
+        record["counterexamples"] = {"new": len(traces), "total": len(pool)}
+        record["classification"] = count(classes)
+        record["held_out_coverage"] = {
+            name: {"inside": inside, "total": total} for name, (inside, total) in held_out.items()
+        }
+        record["changed"] = changed
+        record["model"] = {
+            "path": str(path.relative_to(self.root)),
+            "outputs": {
+                name: {"clusters": len(m.clusters), "miss_regions": len(m.miss_regions)}
+                for name, m in learned.outputs.items()
+            },
+        }
+        record["times"]["learning_s"] = round(time.perf_counter() - started, 3)
+        return learned, changed
+
+    def finish(self, record: dict[str, Any]) -> None:
+        write_json(self.folder / "iteration.json", record)
+        self.tell("done", self.k, record)
+
+
+def _result(
+    scenario: Scenario,
+    options: CheckOptions,
+    status: str,
+    reason: str,
+    controller: Mapping[str, float],
+    iterations: list[dict[str, Any]],
+    run: RunDir,
+) -> dict[str, Any]:
+    template = scenario.controller
+    last_model = next((it["model"]["path"] for it in reversed(iterations) if "model" in it), None)
+    return {
+        "format": "cegis-check",
+        "version": 1,
+        "scenario": str(scenario.source),
+        "name": scenario.name,
+        "scenario_sha256": scenario_digest(scenario),
+        "seed": options.seed,
+        "max_iterations": options.max_iterations,
+        "status": status,
+        "reason": reason,
+        "controller": {p.name: controller[p.name] / p.scale for p in template.params},
+        "controller_units": {p.name: p.unit for p in template.params},
+        "iterations": iterations,
+        "simulations": sum(it.get("falsification", {}).get("simulations", 0) for it in iterations),
+        "counterexamples": sum(
+            it.get("falsification", {}).get("counterexamples", 0) for it in iterations
+        ),
+        "model": last_model,
+        "settings": {
+            "falsify": asdict(scenario.falsify),
+            "synthesize": asdict(scenario.synthesize),
+            "learn": asdict(scenario.learn),
+        },
+    }

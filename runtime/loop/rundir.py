@@ -1,0 +1,78 @@
+"""The run folder of `cegis check`: one config, one folder per iteration, atomic JSON files.
+
+    DIR/check.json            what defines the run (a resume must match it)
+    DIR/iter-01/synthesis.json  the synthesizer's record for iteration 1
+    DIR/iter-01/falsify/      the campaign's run folder (store.sqlite, samples.csv, ...)
+    DIR/iter-01/model.json    the perception model learned from every counterexample so far
+    DIR/iter-01/iteration.json  the iteration's summary, written last: the iteration is done
+    DIR/result.json           the verdict, written when the loop ends
+
+Every file is written whole or not at all (a temporary file renamed into place), so a run killed
+at any moment resumes from the last file that exists.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from cegis.diagnostics import CegisError
+
+CONFIG = "check.json"
+RESULT = "result.json"
+
+
+def write_json(path: Path, record: Any) -> None:
+    """Write `record` as indented JSON, atomically (NaN and infinities are refused)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as handle:
+        handle.write(json.dumps(record, indent=2, allow_nan=False) + "\n")
+        handle.flush()
+        os.fsync(handle.fileno())
+    tmp.replace(path)
+
+
+def read_json(path: Path) -> Any | None:
+    """The JSON in `path`, or None when the file does not exist."""
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise CegisError(f"{path}: not a cegis run file ({error})") from None
+
+
+class RunDir:
+    """Paths and the resume rule of one check run."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+
+    def iteration(self, k: int) -> Path:
+        return self.root / f"iter-{k:02d}"
+
+    def prepare(self, config: dict[str, Any], resume: bool) -> None:
+        """Record `config` in a new run folder, or check it against the stored one on resume."""
+        stored = read_json(self.root / CONFIG)
+        if stored is None:
+            if resume:
+                raise CegisError(f"{self.root}: no check run to resume (no {CONFIG})")
+            if self.root.exists() and any(self.root.iterdir()):
+                raise CegisError(
+                    f"{self.root} already exists and is not empty; choose another --out"
+                )
+            write_json(self.root / CONFIG, config)
+            return
+        if not resume:
+            raise CegisError(
+                f"{self.root} already holds a check run; pass --resume to continue it "
+                "or choose another --out"
+            )
+        if stored != config:
+            keys = sorted(k for k in set(stored) | set(config) if stored.get(k) != config.get(k))
+            raise CegisError(
+                f"{self.root}: cannot resume, the stored run differs in {', '.join(keys)}"
+            )

@@ -1,0 +1,264 @@
+"""DIR/report.html: one self-contained page (images embedded, no external reference) that tells
+what a check run did, rendered from the run folder alone (`cegis report DIR` renders it again)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from pathlib import Path
+from typing import Any
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.falsify.store import Store
+from cegis.runtime.loop.classify import CLASSES
+from cegis.runtime.loop.rundir import RESULT, read_json
+from cegis.runtime.report.plots import plot_progress, plot_traces
+from cegis.runtime.scenario import Scenario
+from cegis.runtime.surrogate.error_model import load
+from cegis.runtime.trace import Trace
+
+REPORT = "report.html"
+PLOTS = "plots"
+WORST_TRACES = 3  # counterexamples drawn per controller
+
+_CLASS_WORDS = {
+    "outside_model": "(a) perception left h_M",
+    "spec_not_modelled": "(d) violates only specs phi_M does not have",
+    "synthesis_missed": "(b) replay on the surrogate violates phi_M",
+    "dynamics_mismatch": "(c) replay satisfies phi_M: dynamics or alpha mismatch",
+}
+
+_STYLE = """
+body { font-family: sans-serif; max-width: 62em; margin: 2em auto; color: #222; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.9em; }
+td, th { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
+th { background: #f3f3f3; } .success { color: #11772d; } .failure { color: #b3261e; }
+.inconclusive { color: #a86400; } img { max-width: 100%; } code { font-size: 0.95em; }
+.note { color: #555; font-size: 0.9em; }
+"""
+
+
+def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
+    """Render DIR/report.html (and its PNGs in DIR/plots) from the run folder."""
+    root = Path(root)
+    result = read_json(root / RESULT)
+    if result is None:
+        raise CegisError(f"{root}: no {RESULT} (not a finished cegis check run)")
+    scenario = scenario or _scenario(result)
+    plots = root / PLOTS
+    plots.mkdir(exist_ok=True)
+    iterations = result["iterations"]
+    images: list[tuple[str, Path]] = [
+        ("Falsification per iteration", plot_progress(iterations, plots / "progress.png"))
+    ]
+    ran = [it for it in iterations if "falsification" in it]
+    if ran:
+        first, last = ran[0], ran[-1]
+        for label, it in (("first", first), ("last", last)):
+            traces = _worst_traces(root, it["iteration"])
+            if traces:
+                title = f"Worst traces of the {label} controller ({_controller(it)})"
+                images.append((title, plot_traces(scenario, traces, title, plots / f"{label}.png")))
+            if first is last:
+                break
+    model_images = _model_images(root, scenario, iterations, plots)
+    page = _page(result, scenario, images, model_images)
+    path = root / REPORT
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+def _scenario(result: dict[str, Any]) -> Scenario:
+    from cegis.lang import load as load_scenario
+
+    source = Path(result["scenario"])
+    if not source.is_file():
+        raise CegisError(f"{source}: the run's scenario file is gone (pass --scenario)")
+    return load_scenario(source)
+
+
+def _worst_traces(root: Path, k: int) -> list[Trace]:
+    """Up to WORST_TRACES counterexamples of iteration k, lowest robustness first, or the
+    stored worst trace of a campaign that found none."""
+    folder = root / f"iter-{k:02d}"
+    worst = read_json(folder / "worst_trace.json")
+    if worst is not None:
+        return [Trace.from_json(worst)]
+    store_path = folder / "falsify" / "store.sqlite"
+    if not store_path.is_file():
+        return []
+    with Store(store_path) as store:
+        found = sorted(
+            (s for s in store.samples() if s.violated), key=lambda s: min(s.robustness.values())
+        )
+        return [t for s in found[:WORST_TRACES] if (t := store.trace(s.index)) is not None]
+
+
+def _model_images(
+    root: Path, scenario: Scenario, iterations: list[dict[str, Any]], plots: Path
+) -> list[tuple[int, list[Path]]]:
+    from cegis.runtime.surrogate.plots import plot_model
+
+    out = []
+    for it in iterations:
+        if "model" not in it:
+            continue
+        model = load(root / it["model"]["path"])
+        folder = plots / f"model-{it['iteration']:02d}"
+        folder.mkdir(exist_ok=True)
+        out.append((it["iteration"], plot_model(model, scenario, folder)))
+    return out
+
+
+def _controller(it: dict[str, Any]) -> str:
+    return ", ".join(f"{k} = {v:.4g}" for k, v in it["controller"].items())
+
+
+def _embed(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(path.stem)}" src="data:image/png;base64,{data}">'
+
+
+def _number(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}" if math.isfinite(value) else str(value)
+    return html.escape(str(value))
+
+
+def _page(
+    result: dict[str, Any],
+    scenario: Scenario,
+    images: list[tuple[str, Path]],
+    model_images: list[tuple[int, list[Path]]],
+) -> str:
+    e = html.escape
+    units = result["controller_units"]
+    final = ", ".join(
+        f"{k} = {v:.4g}{' ' + units[k] if units.get(k) else ''}"
+        for k, v in result["controller"].items()
+    )
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>cegis check: {e(result['name'])}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>cegis check: {e(result['name'])}</h1>",
+        f'<p class="{e(result["status"])}"><b>{e(result["status"])}</b> '
+        f"({e(result['reason'])}) after {len(result['iterations'])} iterations, "
+        f"{result['simulations']} simulations, {result['counterexamples']} counterexamples.</p>",
+        f"<p>Final controller: <code>{e(final)}</code></p>",
+        f'<p class="note">Scenario <code>{e(result["scenario"])}</code> (sha256 '
+        f"{e(result['scenario_sha256'][:16])}...), seed {result['seed']}, at most "
+        f"{result['max_iterations']} iterations.</p>",
+        "<h2>Iterations</h2>",
+        _iteration_table(result["iterations"]),
+        _class_legend(),
+    ]
+    for title, path in images:
+        parts += [f"<h2>{e(title)}</h2>", _embed(path)]
+    for k, paths in model_images:
+        parts.append(f"<h2>Learned perception model after iteration {k}</h2>")
+        parts += [_embed(p) for p in paths]
+    parts.append("<h2>Details and insights</h2>")
+    for it in result["iterations"]:
+        parts.append(_details(it))
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def _iteration_table(iterations: list[dict[str, Any]]) -> str:
+    head = (
+        "<tr><th>iteration</th><th>controller</th><th>synthesis</th><th>worst-case "
+        "robustness on M</th><th>simulations</th><th>counterexamples (new / total)</th>"
+        "<th>clusters</th><th>a / b / c / d</th><th>model changed</th></tr>"
+    )
+    rows = [head]
+    for it in iterations:
+        synthesis = it["synthesis"]
+        falsified = it.get("falsification", {})
+        found = it.get("counterexamples")
+        model = it.get("model")
+        clusters = (
+            sum(o["clusters"] + o["miss_regions"] for o in model["outputs"].values())
+            if model
+            else "-"
+        )
+        classes = it.get("classification")
+        cells = [
+            str(it["iteration"]),
+            f"<code>{html.escape(_controller(it))}</code>",
+            html.escape(str(synthesis.get("status"))),
+            _number(_overall(synthesis)),
+            _number(falsified.get("simulations")),
+            f"{found['new']} / {found['total']}" if found else "-",
+            str(clusters),
+            " / ".join(str(classes[c]) for c in CLASSES) if classes else "-",
+            _number(it.get("changed")),
+        ]
+        rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _overall(synthesis: dict[str, Any]) -> Any:
+    robustness = synthesis.get("robustness")
+    if isinstance(robustness, dict):
+        return robustness.get("overall")
+    return robustness
+
+
+def _class_legend() -> str:
+    items = "".join(f"<li>{html.escape(_CLASS_WORDS[c])}</li>" for c in CLASSES)
+    legend = '<p class="note">Counterexample classes, in the order applied:</p>'
+    return f'{legend}<ul class="note">{items}</ul>'
+
+
+def _details(it: dict[str, Any]) -> str:
+    e = html.escape
+    lines = [f"<h3>Iteration {it['iteration']}: <code>{e(_controller(it))}</code></h3><ul>"]
+    synthesis = it["synthesis"]
+    lines.append(
+        f"<li>Synthesis: {e(str(synthesis.get('status')))} ({e(str(synthesis.get('reason')))}); "
+        f"worst-case robustness on the surrogate {_number(_overall(synthesis))}.</li>"
+    )
+    falsified = it.get("falsification")
+    if falsified:
+        rate = falsified["violation_rate"]
+        lines.append(
+            f"<li>Falsification ({e(falsified['sampler'])}, seed {falsified['seed']}): "
+            f"{falsified['simulations']} simulations, {falsified['counterexamples']} "
+            f"counterexamples, {falsified['errors']} errors, lowest robustness "
+            f"{_number(falsified['min_robustness'])}; violation rate {_number(rate['rate'])}.</li>"
+        )
+        for rule in falsified["rules"]:
+            lines.append(f"<li>Counterexamples when <code>{e(rule)}</code></li>")
+    coverage = it.get("held_out_coverage")
+    if coverage:
+        shown = ", ".join(
+            f"{e(name)}: {c['inside']} of {c['total']} inside" for name, c in coverage.items()
+        )
+        lines.append(
+            f"<li>The new counterexamples' perception samples against the model synthesis "
+            f"played against: {shown}.</li>"
+        )
+    lines.append("</ul>")
+    if "model" in it:
+        lines.append(_model_table(it["model"]["path"], it))
+    return "\n".join(lines)
+
+
+def _model_table(relative: str, it: dict[str, Any]) -> str:
+    return (
+        f'<p class="note">Model file: <code>{html.escape(relative)}</code> '
+        f"({_model_words(it)}).</p>"
+    )
+
+
+def _model_words(it: dict[str, Any]) -> str:
+    outputs = it["model"]["outputs"]
+    return "; ".join(
+        f"{name}: {o['clusters']} clusters, {o['miss_regions']} miss regions"
+        for name, o in outputs.items()
+    )

@@ -1,0 +1,131 @@
+"""The plots of a check run: traces against the specs' safe sets, and the loop's progress.
+
+Matplotlib with the Agg backend (no display); every function writes one PNG and returns its path.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from cegis.runtime.expr import Call, Name, Num, Unary  # noqa: E402
+from cegis.runtime.mtl.formula import Predicate, Spec, children  # noqa: E402
+from cegis.runtime.scenario import Scenario  # noqa: E402
+from cegis.runtime.trace import Trace  # noqa: E402
+
+
+def thresholds(specs: Sequence[Spec]) -> dict[str, list[tuple[float, str, str]]]:
+    """Per signal, the constant bounds its specs' predicates put on it: (value, op, spec name),
+    for predicates `s op c`, `abs(s) op c` (both signs) and their mirrors `c op s`."""
+    found: dict[str, list[tuple[float, str, str]]] = {}
+
+    def visit(formula: Any, spec: str) -> None:
+        if isinstance(formula, Predicate):
+            for side, other, op in (
+                (formula.left, formula.right, formula.op),
+                (formula.right, formula.left, _mirror(formula.op)),
+            ):
+                value = _constant(other)
+                if value is None:
+                    continue
+                if isinstance(side, Name):
+                    found.setdefault(side.id, []).append((value, op, spec))
+                elif isinstance(side, Call) and side.fn == "abs" and isinstance(side.args[0], Name):
+                    name = side.args[0].id
+                    found.setdefault(name, []).append((value, op, spec))
+                    found[name].append((-value, _mirror(op), spec))
+            return
+        for child in children(formula):
+            visit(child, spec)
+
+    for spec in specs:
+        visit(spec.formula, spec.name)
+    return found
+
+
+def _mirror(op: str) -> str:
+    return {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}[op]
+
+
+def _constant(expr: Any) -> float | None:
+    if isinstance(expr, Num):
+        return float(expr.value)
+    if isinstance(expr, Unary) and expr.op == "-" and isinstance(expr.arg, Num):
+        return -float(expr.arg.value)
+    return None
+
+
+def plot_traces(scenario: Scenario, traces: Sequence[Trace], title: str, path: Path) -> Path:
+    """Each spec signal of phi_S over time for `traces` (the worst first), with the constant
+    bounds of the specs drawn as lines and the side they forbid shaded; a perception estimate
+    of a plotted signal is drawn dashed over its truth."""
+    bounds = thresholds(scenario.specs)
+    names = [n for n in bounds if traces and n in traces[0].signals]
+    estimates = {p.truth: output for output, p in (traces[0].perception.items() if traces else ())}
+    fig, axes = plt.subplots(
+        len(names) or 1, 1, figsize=(7.5, 2.3 * max(len(names), 1)), sharex=True, squeeze=False
+    )
+    colours = plt.cm.viridis(np.linspace(0, 0.85, max(len(traces), 1)))
+    for ax, name in zip(axes[:, 0], names, strict=False):
+        for trace, colour in zip(traces, colours, strict=False):
+            t = trace.times
+            ax.plot(t, trace.signals[name], color=colour, lw=1.6)
+            output = estimates.get(name)
+            if output is not None:
+                shown = np.where(
+                    np.isfinite(trace.perception[output].values),
+                    trace.perception[output].values,
+                    np.nan,
+                )
+                ax.plot(t, shown, color=colour, lw=1.0, ls="--")
+        low, high = ax.get_ylim()
+        for value, op, spec in bounds[name]:
+            if not math.isfinite(value):
+                continue
+            ax.axhline(value, color="crimson", lw=1.0)
+            if op in ("<", "<="):
+                ax.axhspan(value, max(high, value), color="crimson", alpha=0.08)
+            elif op in (">", ">="):
+                ax.axhspan(min(low, value), value, color="crimson", alpha=0.08)
+            ax.annotate(spec, (0, value), fontsize=7, color="crimson", va="bottom")
+        ax.set_ylim(low, high)
+        unit = scenario.signal_units.get(name, "")
+        ax.set_ylabel(f"{name} [{unit}]" if unit else name)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    note = " (dashed: the perception estimate)" if any(n in estimates for n in names) else ""
+    axes[0, 0].set_title(title + note, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_progress(iterations: Sequence[dict[str, Any]], path: Path) -> Path:
+    """Per iteration: the campaign's lowest robustness and its counterexamples."""
+    done = [it for it in iterations if "falsification" in it]
+    ks = [it["iteration"] for it in done]
+    rho = [it["falsification"]["min_robustness"] for it in done]
+    found = [it["falsification"]["counterexamples"] for it in done]
+    fig, left = plt.subplots(figsize=(6.5, 3.0))
+    left.bar(ks, found, color="tab:orange", alpha=0.7, label="counterexamples")
+    left.set_xlabel("iteration")
+    left.set_ylabel("counterexamples", color="tab:orange")
+    left.set_xticks(ks)
+    right = left.twinx()
+    right.plot(ks, [np.nan if r is None else r for r in rho], "o-", color="tab:blue")
+    right.axhline(0, color="grey", lw=0.8, ls=":")
+    right.set_ylabel("lowest robustness", color="tab:blue")
+    left.set_title("Falsification per iteration", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
