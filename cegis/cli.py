@@ -2,7 +2,9 @@
 
 Each command module defines `add_arguments(parser)` and `run(args) -> int`. Modules are imported
 only when their subcommand runs, so `cegis lint` never pays for torch or pybullet.
-Exit codes: 0 success, 1 findings or violations (as each command says), 2 bad input.
+Exit codes: 0 success, 1 findings or violations (as each command says), 2 bad input, 3 no
+verdict (a run that could not decide: every simulation of a campaign failed, an episode ended
+in an error).
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import sys
 from collections.abc import Sequence
 
 from cegis.diagnostics import CegisError
+
+NO_VERDICT = 3  # the exit status of a run that reached no verdict
 
 # subcommand -> (module in cegis.commands, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {

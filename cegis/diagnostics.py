@@ -6,6 +6,7 @@ The language server converts them to LSP's 0-based UTF-16 positions.
 
 from __future__ import annotations
 
+import traceback
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from enum import StrEnum
@@ -100,3 +101,13 @@ class CegisError(Exception):
         if self.diagnostics:
             return [d.format() for d in self.diagnostics]
         return [str(self)]
+
+
+def describe_failure(error: BaseException) -> str:
+    """One line for an exception that ended a piece of work (an episode, a worker): a
+    CegisError's message, or any other exception's type and message and where it was raised."""
+    if isinstance(error, CegisError):
+        return str(error)
+    last = traceback.extract_tb(error.__traceback__)[-1:]
+    where = f" at {last[0].filename}:{last[0].lineno}" if last else ""
+    return f"{type(error).__name__}: {error}{where}"

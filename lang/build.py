@@ -329,6 +329,10 @@ class _Builder(Transformer):
             return ast.Setting(self.meta(meta), self.ident(key), str(value), span, is_name=True)
         return ast.Setting(self.meta(meta), self.ident(key), value[0], value[1])
 
+    def compound_name(self, meta, children):
+        """A registered name with dashes or dots, `cross-entropy`, as written."""
+        return (self.text[meta.start_pos : meta.end_pos], self.meta(meta))
+
     def negative(self, meta, children):
         return (-float(children[0]), self.meta(meta))
 

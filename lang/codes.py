@@ -10,7 +10,7 @@ CODES: dict[str, str] = {
     "E103": "syntax error: a bracket that is never closed",
     "E104": "syntax error: indentation that matches no enclosing block",
     "E105": "the file is not UTF-8 text",
-    "E106": "expressions nested too deeply to check",
+    "E106": "a statement nested too deeply to check (more than 200 levels)",
     "E201": "unknown name (signal, parameter, state, perception output, agent, ...)",
     "E202": "a name or setting declared twice",
     "E203": "a signal or expression used where a formula is needed",
@@ -38,6 +38,9 @@ CODES: dict[str, str] = {
     "E403": "a malformed distribution or disturbance",
     "E404": "an initial value outside its bounds",
     "E405": "a setting value of the wrong type",
+    "E406": "a value outside what a run accepts (a property, option or setting's range, a whole "
+    "number, the size of an episode)",
+    "E407": "a setting value that is not one of its choices (e.g. an unknown sampler)",
     "E501": "a required statement is missing",
     "E502": "a statement or block that may appear once appears twice",
     "E503": "no agent named ego",
@@ -55,5 +58,6 @@ CODES: dict[str, str] = {
     "W606": "an observed signal no required spec reads",
     "W607": "a horizon that is not a whole number of steps",
     "W608": "a plain number compared with a signal declared in a non-SI unit (it is read in SI)",
+    "W609": "a step that is not a whole number of the world's physics steps",
     "E999": "internal error",
 }

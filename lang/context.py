@@ -58,11 +58,16 @@ class Context:
 
 
 def suggest(name: str, candidates: Iterable[str], what: str = "") -> str | None:
-    """A did-you-mean hint, or the list of what is allowed when nothing is close."""
+    """A did-you-mean hint, or the list of what is allowed when nothing is close. Dotted names
+    are compared by their last part (`moon_road` is not close to `pybullet.cone_blockade` for
+    the `pybullet.` they would share)."""
     options = sorted(set(candidates))
-    close = difflib.get_close_matches(name, options, n=1, cutoff=0.6)
+    last = lambda text: text.rsplit(".", 1)[-1]  # noqa: E731
+    close = difflib.get_close_matches(last(name), [last(o) for o in options], n=1, cutoff=0.6)
     if close:
-        return f"did you mean {close[0]!r}?"
+        full = [o for o in options if last(o) == close[0]]
+        best = max(full, key=lambda o: difflib.SequenceMatcher(None, name, o).ratio())
+        return f"did you mean {best!r}?"
     if options and len(options) <= 12:
         return f"{what or 'known names'}: {', '.join(options)}"
     return None

@@ -7,6 +7,7 @@ import os
 from collections.abc import Iterable
 
 from cegis.diagnostics import CegisError, Diagnostic, Severity
+from cegis.files import FileError, NotText, read_text
 from cegis.lang.analysis import analyze
 from cegis.lang.codes import CODES
 from cegis.lang.loader import not_utf8
@@ -16,21 +17,18 @@ SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
 
 def lint_paths(paths: Iterable[str | os.PathLike[str]]) -> list[Diagnostic]:
     """Every finding in the given .scn/.mtl files, in order. A missing or unreadable file is a
-    CegisError (a usage error); a file that is not UTF-8 text is an error at 1:1."""
+    CegisError (a usage error), and so is one that is not a regular file or is too large; a
+    file that is not UTF-8 text is an error at 1:1."""
     findings: list[Diagnostic] = []
     for path in paths:
         file = str(path)
         try:
-            data = open(file, "rb").read()  # noqa: SIM115
-        except OSError as error:
-            raise CegisError(
-                f"cegis lint: cannot read {file}: {error.strerror or error}"
-            ) from error
-        try:
-            text = data.decode("utf-8-sig")  # a byte-order mark is not text
-        except UnicodeDecodeError:
+            text = read_text(file)
+        except NotText:
             findings.append(not_utf8(file))
             continue
+        except FileError as error:
+            raise CegisError(f"cegis lint: {error}") from None
         findings += analyze(text, file).diagnostics
     return findings
 

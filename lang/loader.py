@@ -11,19 +11,20 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from cegis.diagnostics import CegisError, Diagnostic, Severity, Span
+from cegis.files import FileError, NotText, read_text
 from cegis.lang.analysis import Symbol
 from cegis.lang.build import build
 from cegis.lang.context import Context
 from cegis.lang.exprs import ANY, Binding, Scope, type_of_unit
 from cegis.lang.mtl import FormulaCompiler, MtlModule, check_mtl
 from cegis.lang.scn import ScnChecker
-from cegis.lang.syntax import parse
+from cegis.lang.syntax import one_line_end, parse
 from cegis.runtime.mtl.formula import Formula, SpecFile
 from cegis.runtime.scenario import Scenario
 
+# path -> its text; None (or a FileError saying why) when it cannot be read
 Reader = Callable[[str], str | None]
 
 
@@ -41,19 +42,19 @@ def language_of(file: str) -> str:
     return "mtl" if str(file).endswith(".mtl") else "scn"
 
 
-def read_disk(path: str) -> str | None:
-    """A file's text, or None when it cannot be read as UTF-8."""
-    try:
-        return Path(path).read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError):
-        return None
+def read_disk(path: str) -> str:
+    """A file's text through the one reader (regular files only, size-limited, UTF-8);
+    a FileError says why it cannot be read."""
+    return read_text(path)
 
 
 def check_text(
     text: str, file: str, read: Reader = read_disk, language: str | None = None
 ) -> Checked:
-    """Parse, check and compile the text of a .mtl or .scn document."""
+    """Parse, check and compile the text of a .mtl or .scn document (lines may end in
+    "\\n", "\\r\\n" or "\\r", as LSP allows)."""
     language = language or language_of(file)
+    text = one_line_end(text)
     try:
         return _check_text(text, file, read, language)
     except RecursionError:
@@ -108,19 +109,24 @@ class _Imports:
         if not path.endswith(".mtl"):
             self.ctx.error(span, "E207", f"can only import .mtl files, not {path!r}")
             return None
-        text = self.read(full)
+        try:
+            text = self.read(full)
+        except FileError as error:
+            self.ctx.error(span, "E207", f"cannot import {full}: {error.reason}", _IMPORT_HINT)
+            return None
         if text is None:
-            self.ctx.error(span, "E207", f"cannot read {full}", "paths are relative to this file")
+            self.ctx.error(span, "E207", f"cannot read {full}", _IMPORT_HINT)
             return None
         checked = check_text(text, full, self.read, "mtl")
         errors = [d for d in checked.ctx.diagnostics if d.is_error]
         if errors:
-            first = errors[0]
+            first = errors[0]  # its position and code only: never the other file's text
             self.ctx.error(
                 span,
                 "E208",
                 f"{path} has {len(errors)} error(s)",
-                f"{first.line}:{first.column}: {first.message}",
+                f"the first is {first.code} at {first.line}:{first.column}; "
+                f"run `cegis lint {full}`",
             )
         self.symbols += checked.ctx.symbols
         return None if errors else checked.module  # None: its specs are not reported unknown
@@ -133,14 +139,13 @@ def _errors(checked: Checked, what: str) -> CegisError:
     return CegisError(f"{checked.ctx.file}: {len(errors)} error(s) in {what}", errors)
 
 
+_IMPORT_HINT = "paths are relative to this file"
+
+
 def _read_file(path: str | os.PathLike[str]) -> str:
     try:
-        data = Path(path).read_bytes()
-    except OSError as error:
-        raise CegisError(f"cannot read {path}: {error.strerror or error}") from error
-    try:
-        return data.decode("utf-8-sig")  # a byte-order mark is not text
-    except UnicodeDecodeError as error:
+        return read_text(path)
+    except NotText as error:
         diagnostic = not_utf8(str(path))
         raise CegisError(diagnostic.format(), [diagnostic]) from error
 

@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from cegis.diagnostics import Span
 from cegis.lang import ast
 from cegis.lang.scn_base import ImportLoader, keyword, top
 from cegis.lang.scn_control import ControllerChecks
@@ -71,20 +72,10 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             self._world(world)
         step = self._time(first.get(ast.StepDecl), "the step")
         horizon = self._time(first.get(ast.TerminateDecl), "the horizon")
+        if step is not None:
+            step = self._physics_step(first[ast.StepDecl].value.span, step)
         if step is not None and horizon is not None:
-            if horizon < step:
-                self.ctx.error(
-                    first[ast.TerminateDecl].value.span,
-                    "E401",
-                    "the horizon is shorter than one step",
-                )
-            elif not math.isclose(horizon / step, round(horizon / step), abs_tol=1e-9):
-                self.ctx.warning(
-                    first[ast.TerminateDecl].value.span,
-                    "W607",
-                    f"the horizon {horizon:g} s is not a whole number of steps "
-                    f"of {step:g} s; it is rounded",
-                )
+            horizon = self._episode(first[ast.TerminateDecl].value.span, step, horizon)
         for node in of(ast.AgentDecl):
             self._agent(node)
         for node in of(ast.PerceptionDecl):
@@ -149,3 +140,49 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             falsify=falsify,
             synthesize=synthesize,
         )
+
+    def _physics_step(self, span: Span, step: float) -> float | None:
+        """The step, if the world can advance by it: at least one of its physics steps (a
+        shorter one would run a whole physics step per control step), and a warning when it is
+        not a whole number of them (the world advances by the nearest whole number)."""
+        if self.world_info is None:
+            return step
+        dt = self.world_info.physics_dt
+        if step < dt * (1 - 1e-9):
+            self.ctx.error(
+                span,
+                "E406",
+                f"the step must be at least the world's physics step ({dt * 1e3:.4g} ms), "
+                f"not {step * 1e3:g} ms",
+            )
+            return None
+        ratio = step / dt
+        if ratio < 1e9 and abs(ratio - round(ratio)) > 1e-6 * ratio:
+            self.ctx.warning(
+                span,
+                "W609",
+                f"the step {step * 1e3:g} ms is not a whole number of the world's physics "
+                f"steps ({dt * 1e3:.4g} ms): each step runs {round(ratio) * dt * 1e3:.4g} ms "
+                "of physics",
+            )
+        return step
+
+    def _episode(self, span: Span, step: float, horizon: float) -> float | None:
+        """The horizon, if a run takes an episode of it: at least a step, at most the largest
+        episode (cegis.runtime.scenario.episode_problem); a warning when it is not a whole
+        number of steps."""
+        if horizon < step:
+            self.ctx.error(span, "E401", "the horizon is shorter than one step")
+            return None
+        why = sc.episode_problem(step, horizon)
+        if why is not None:
+            self.ctx.error(span, "E406", why)
+            return None
+        if not math.isclose(horizon / step, round(horizon / step), abs_tol=1e-9):
+            self.ctx.warning(
+                span,
+                "W607",
+                f"the horizon {horizon:g} s is not a whole number of steps "
+                f"of {step:g} s; it is rounded",
+            )
+        return horizon

@@ -59,6 +59,7 @@ class CheckerBase:
         self.states: dict[str, Type] = {}
         self.actuators: dict[str, Type] = {}  # ego's, for the surrogate dynamics
         self.poisoned: set[str] = set()  # declared, but broken: uses are not errors
+        self.refused: set[str] = set()  # "<owner>.<property>" values with an error
         self.imports_failed = False
         self.scenario: sc.Scenario | None = None
 

@@ -1,5 +1,7 @@
 """The `falsify` and `synthesize` statements: keys are the fields of the runtime's settings
-dataclasses (an unknown key is an error at its position, with a did-you-mean hint)."""
+dataclasses (an unknown key is an error at its position, with a did-you-mean hint), values are
+checked against each field's declaration (cegis.runtime.settings: choices, min, max), so lint
+refuses every value the run would."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ from typing import Any
 
 from cegis.lang import ast
 from cegis.lang.context import Context, suggest
+from cegis.runtime.settings import choices, problem
 
 
 def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) -> Any:
@@ -30,9 +33,34 @@ def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) 
                 ctx.error(setting.key.span, "E202", f"setting {key!r} is given twice")
                 continue
             value = _setting_value(ctx, setting, type(fields[key].default))
-            if value is not None:
+            if value is not None and _declared(ctx, setting, value, fields[key], kind):
                 values[key] = value
     return cls(**values)
+
+
+def _declared(
+    ctx: Context, setting: ast.Setting, value: Any, field: dataclasses.Field, kind: str
+) -> bool:
+    """Whether `value` keeps to its field's declaration; an error at the value if not."""
+    key = field.name
+    why = problem(value, field.metadata)
+    if why is None:
+        return True
+    allowed = choices(field.metadata)
+    if allowed is not None:
+        ctx.error(
+            setting.value_span,
+            "E407",
+            f"unknown {key} {value!r}",
+            suggest(str(value), allowed, f"{key}s"),
+        )
+    else:
+        ctx.error(setting.value_span, "E406", f"{kind} {key} {why}, not {_shown(value)}")
+    return False
+
+
+def _shown(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def _setting_value(ctx: Context, setting: ast.Setting, want: type) -> Any:

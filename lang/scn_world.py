@@ -17,8 +17,11 @@ from cegis.lang.exprs import (
     type_of_unit,
 )
 from cegis.lang.scn_base import CheckerBase
+from cegis.lang.scn_values import first_refusal
+from cegis.lang.units import DIMENSIONLESS
 from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
+from cegis.runtime.registry import Quantity
 
 DISTRIBUTIONS = ("Range", "Options", "Normal", "TruncatedNormal")
 
@@ -113,14 +116,15 @@ class WorldChecks(CheckerBase):
             )
             return
         self.world_info = info
-        props = self._properties(
-            node.properties, {q.name: q.unit for q in info.properties}, f"world {info.name}"
-        )
+        props = self._properties(node.properties, info.properties, f"world {info.name}")
         self.world = sc.WorldSpec(info.name, props)
 
     def _properties(
-        self, nodes: tuple[ast.Property, ...], known: dict[str, str], owner: str
+        self, nodes: tuple[ast.Property, ...], declared: tuple[Quantity, ...], owner: str
     ) -> dict[str, rx.Expr]:
+        """Each `with NAME VALUE`, compiled and checked against its declaration: its unit,
+        and that a run accepts it for every parameter value it reads (E406)."""
+        known = {q.name: q for q in declared}
         out: dict[str, rx.Expr] = {}
         for prop in nodes:
             name = prop.name.name
@@ -135,10 +139,44 @@ class WorldChecks(CheckerBase):
             if name in out:
                 self.ctx.error(prop.name.span, "E202", f"property {name!r} is set twice")
                 continue
-            out[name], _ = self._compile(
-                self._param_scope(), prop.value, type_of_unit(known[name]), f"property {name}"
+            quantity = known[name]
+            before = len(self.ctx.diagnostics)
+            out[name], t = self._compile(
+                self._param_scope(), prop.value, type_of_unit(quantity.unit), f"property {name}"
             )
+            if quantity.unit == "" and t.kind == "dim" and t.dim != DIMENSIONLESS:
+                self.ctx.error(
+                    prop.value.span, "E302", f"{name} is a plain number, not in {t.show()}"
+                )
+            if any(d.is_error for d in self.ctx.diagnostics[before:]) or not self._accepted(
+                prop.value, quantity, out[name], self._limits(quantity)
+            ):
+                self.refused.add(f"{owner}.{name}")
         return out
+
+    def _limits(self, quantity: Quantity) -> dict[str, rx.Expr]:
+        """The world property a quantity must stay below (`lane` < `lanes`), as an expression."""
+        if not quantity.below or self.world_info is None:
+            return {}
+        if f"world {self.world_info.name}.{quantity.below}" in self.refused:
+            return {}  # already an error: no cascade
+        value = self.world.properties.get(quantity.below)
+        if value is None:
+            declared = self.world_info.quantity(quantity.below)
+            if declared is None or declared.default is None:
+                return {}
+            value = rx.Num(declared.default)
+        return {quantity.below: value}
+
+    def _accepted(
+        self, node: ast.Expr, quantity: Quantity, value: rx.Expr, limits: dict[str, rx.Expr]
+    ) -> bool:
+        """Whether a run accepts `value` for `quantity`; an error at `node` if not."""
+        params = {n: p for n, (p, _, _) in self.params.items()}
+        why = first_refusal(quantity, value, params, limits)
+        if why is not None:
+            self.ctx.error(node.span, "E406", f"{quantity.name} {why}")
+        return why is None
 
     # ------------------------------------------------------------ agents and perception
 
@@ -161,9 +199,7 @@ class WorldChecks(CheckerBase):
                 f"world {self.world_info.name} has no agents of kind {kind.name}",
                 f"it has {', '.join(self.world_info.agent_kinds)}",
             )
-        props = self._properties(
-            node.properties, {q.name: q.unit for q in kind.properties}, f"a {kind.name}"
-        )
+        props = self._properties(node.properties, kind.properties, f"a {kind.name}")
         placement = None
         if node.placement is not None:
             ref = node.placement.reference
@@ -218,9 +254,7 @@ class WorldChecks(CheckerBase):
                 f"{info.name} does not work in world {self.world_info.name}",
                 f"it works in {', '.join(info.worlds)}",
             )
-        options = self._properties(
-            node.options, {q.name: q.unit for q in info.options}, f"perception module {info.name}"
-        )
+        options = self._properties(node.options, info.options, f"perception module {info.name}")
         detail = f"perception {info.name} -> {node.output.name}"
         detail += f" ({info.unit})" if info.unit else ""
         symbol = self._declare(node.output, "perception", f"{detail}: {info.doc}")

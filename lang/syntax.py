@@ -26,6 +26,7 @@ from cegis.lang.units import UNITS
 
 GRAMMARS = Path(__file__).parent
 MAX_ERRORS = 25
+MAX_DEPTH = 200  # levels of a statement's syntax tree (a sum of n terms has n - 1)
 _LOCK = threading.Lock()  # the postlexer keeps per-parse state
 
 # A line starting with one of these continues the previous line.
@@ -66,6 +67,12 @@ _WORDS = {
 }
 _OPERATORS = {"PLUS", "MINUS", "STAR", "SLASH", "CIRCUMFLEX", "CMP"}
 _CONNECTIVES = {"AND", "OR", "IMPLIES", "UNTIL", "SINCE", "ARROW"}
+
+
+def one_line_end(text: str) -> str:
+    """`text` with every line end ("\\r\\n", or a lone "\\r" as old Macs write) as "\\n": line
+    numbers then agree with an editor's, which counts all three (LSP)."""
+    return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
 def grammar_text(language: str) -> str:
@@ -201,14 +208,42 @@ def _parse(
     while True:
         try:
             tree = lark.parse("\n".join(lines), start=start)
-            return ParseResult(tree, diagnostics)
+            deep = _too_deep(tree, file)
+            if deep is None:
+                return ParseResult(tree, diagnostics)
+            diagnostic, first, last = deep
         except (UnexpectedInput, LayoutError) as error:
             diagnostic, first, last = _explain(error, lark, lines, file)
-            diagnostics.append(diagnostic)
-            if start != "start" or len(diagnostics) >= MAX_ERRORS:
-                return ParseResult(None, diagnostics)
-            if not _blank(lines, first, last):
-                return ParseResult(None, diagnostics)
+        diagnostics.append(diagnostic)
+        if start != "start" or len(diagnostics) >= MAX_ERRORS:
+            return ParseResult(None, diagnostics)
+        if not _blank(lines, first, last):
+            return ParseResult(None, diagnostics)
+
+
+def _too_deep(tree: Tree, file: str) -> tuple[Diagnostic, int, int] | None:
+    """E106 at the first statement whose syntax tree is deeper than MAX_DEPTH (the checker and
+    the runtime walk trees recursively), with the lines it spans; None when none is."""
+    statements = [c for c in tree.children if isinstance(c, Tree)] if tree.data == "start" else []
+    for statement in statements or [tree]:
+        depth, stack = 0, [(statement, 1)]
+        while stack:
+            node, level = stack.pop()
+            depth = max(depth, level)
+            stack += [(c, level + 1) for c in node.children if isinstance(c, Tree)]
+        if depth > MAX_DEPTH:
+            meta = statement.meta
+            span = Span(file, meta.line, meta.column, meta.line, meta.column + 1)
+            diagnostic = Diagnostic.at(
+                span,
+                Severity.ERROR,
+                "E106",
+                f"this statement is nested {depth} levels deep; at most {MAX_DEPTH} can be "
+                "checked (each operator of a chain such as a + b + c counts one level)",
+                "split it, e.g. into named specs or several lines of the law",
+            )
+            return diagnostic, meta.line, meta.end_line
+    return None
 
 
 def _explain(

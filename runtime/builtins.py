@@ -1,4 +1,10 @@
-"""The worlds, agent kinds and perception modules that ship with cegis (metadata only)."""
+"""The worlds, agent kinds and perception modules that ship with cegis (metadata only).
+
+Each property's declaration (unit, default, accepted range) is the one lint checks scenarios
+against and the one the worlds and modules in runtime/sim read their values through.
+Resource-sized values have upper limits: lanes (markings and traffic grow with them) and
+camera images (render time and memory grow with their area).
+"""
 
 from cegis.runtime.registry import AgentKindInfo, PerceptionInfo, Plugin, Quantity, WorldInfo
 
@@ -7,21 +13,43 @@ _POSE = (
         "lane_offset",
         "m",
         "signed distance (positive to the left) of the rear axle's centre from its lane's centre",
+        default=0.0,
     ),
-    Quantity("heading", "rad", "yaw in the road's frame (the road runs along +x; left positive)"),
-    Quantity("speed", "m/s", "forward speed"),
+    Quantity(
+        "heading",
+        "rad",
+        "yaw in the road's frame (the road runs along +x; left positive)",
+        default=0.0,
+    ),
+    Quantity("speed", "m/s", "forward speed", default=0.0, low=0.0),
 )
 
-_CAMERA_OPTIONS = (
-    Quantity("width", "", "camera image width in pixels (default 128)"),
-    Quantity("height", "", "camera image height in pixels (default 96)"),
+# `width` and `height` of every camera module (CameraModule reads them; plugins may reuse them).
+CAMERA_OPTIONS = (
+    Quantity(
+        "width", "", "camera image width in pixels (default 128)", low=16, high=1024, integer=True
+    ),
+    Quantity(
+        "height", "", "camera image height in pixels (default 96)", low=12, high=768, integer=True
+    ),
 )
 
 CAR = AgentKindInfo(
     name="Car",
     doc="A full-size car driven through its steering and brakes; holds its initial speed "
     "unless the controller brakes.",
-    properties=(*_POSE, Quantity("lane", "", "lane index, 0 is the rightmost")),
+    properties=(
+        *_POSE,
+        Quantity(
+            "lane",
+            "",
+            "lane index, 0 is the rightmost",
+            default=0,
+            low=0,
+            integer=True,
+            below="lanes",
+        ),
+    ),
     observables=(*_POSE, Quantity("x", "m", "position along the road"), Quantity("y", "m")),
     actuators=(
         Quantity("steer", "rad", "front wheel angle, positive to the left"),
@@ -34,8 +62,15 @@ BLOCKADE = AgentKindInfo(
     doc="Construction cones across lanes 0 and 1 (placed `ahead of ego by D`: D from the ego's "
     "front bumper to the cone line) with a broken-down car 7 m behind them.",
     properties=(
-        Quantity("car_hue", "", "hue of the broken car in [0, 1] (cones are orange, about 0.07)"),
-        Quantity("car_yaw", "rad", "yaw of the broken car"),
+        Quantity(
+            "car_hue",
+            "",
+            "hue of the broken car (cones are orange, about 0.07)",
+            default=0.6,
+            low=0.0,
+            high=1.0,
+        ),
+        Quantity("car_yaw", "rad", "yaw of the broken car", default=0.0),
     ),
     observables=(Quantity("distance", "m", "from the ego's front bumper to the cone line"),),
     actuators=(),
@@ -46,7 +81,7 @@ FOLLOWER = AgentKindInfo(
     doc="A car behind the ego that knows where the cones are and brakes for them, not for the "
     "ego: optimally, from the start with the constant deceleration that stops its front bumper "
     "8.4 m before the cones.",
-    properties=(Quantity("speed", "m/s", "initial speed"),),
+    properties=(Quantity("speed", "m/s", "initial speed", default=0.0, low=0.0),),
     observables=(
         Quantity("gap", "m", "from the follower's front bumper to the ego's rear bumper"),
         Quantity("speed", "m/s"),
@@ -54,34 +89,45 @@ FOLLOWER = AgentKindInfo(
     actuators=(),
 )
 
-BUILTINS = Plugin(
-    worlds=(
-        WorldInfo(
-            name="pybullet.straight_road",
-            doc="A long straight multi-lane road with painted lane markings.",
-            factory="cegis.runtime.sim.worlds:StraightRoad",
-            properties=(
-                Quantity("lanes", "", "number of lanes"),
-                Quantity("lane_width", "m"),
-                Quantity("light", "", "scales the road's colours (default 1)"),
-                Quantity("asphalt", "", "gray level of the asphalt in [0, 1] (default 0.28)"),
-            ),
-            agent_kinds=("Car",),
-            observables=(Quantity("road.heading", "rad", "direction of the road"),),
+STRAIGHT_ROAD = WorldInfo(
+    name="pybullet.straight_road",
+    doc="A long straight multi-lane road with painted lane markings.",
+    factory="cegis.runtime.sim.worlds:StraightRoad",
+    properties=(
+        Quantity("lanes", "", "number of lanes", default=3, low=1, high=8, integer=True),
+        Quantity("lane_width", "m", "width of each lane", default=3.5, low=2.0, high=8.0),
+        Quantity("light", "", "scales the road's colours", default=1.0, low=0.0, high=4.0),
+        Quantity("asphalt", "", "gray level of the asphalt", default=0.28, low=0.0, high=1.0),
+    ),
+    agent_kinds=("Car",),
+    observables=(Quantity("road.heading", "rad", "direction of the road"),),
+)
+
+CONE_BLOCKADE = WorldInfo(
+    name="pybullet.cone_blockade",
+    doc="A road blocked by cones and a broken-down car; traffic in the free lane; a "
+    "follower behind the ego.",
+    factory="cegis.runtime.sim.worlds:ConeBlockade",
+    properties=(
+        Quantity(
+            "traffic_speed", "m/s", "speed of the cars in the free lane", default=12.0, low=0.0
         ),
-        WorldInfo(
-            name="pybullet.cone_blockade",
-            doc="A road blocked by cones and a broken-down car; traffic in the free lane; a "
-            "follower behind the ego.",
-            factory="cegis.runtime.sim.worlds:ConeBlockade",
-            properties=(
-                Quantity("traffic_speed", "m/s", "speed of the cars in the free lane"),
-                Quantity("lanes", "", "number of lanes"),
-            ),
-            agent_kinds=("Car", "Blockade", "Follower"),
-            observables=(Quantity("road.heading", "rad", "direction of the road"),),
+        Quantity(
+            "lanes",
+            "",
+            "number of lanes (2 blocked, the others free)",
+            default=3,
+            low=3,
+            high=8,
+            integer=True,
         ),
     ),
+    agent_kinds=("Car", "Blockade", "Follower"),
+    observables=(Quantity("road.heading", "rad", "direction of the road"),),
+)
+
+BUILTINS = Plugin(
+    worlds=(STRAIGHT_ROAD, CONE_BLOCKADE),
     agent_kinds=(CAR, BLOCKADE, FOLLOWER),
     perception=(
         PerceptionInfo(
@@ -90,7 +136,7 @@ BUILTINS = Plugin(
             factory="cegis.runtime.sim.perception.lane_camera:LaneCamera",
             unit="m",
             estimates="lane_offset",
-            options=_CAMERA_OPTIONS,
+            options=CAMERA_OPTIONS,
         ),
         PerceptionInfo(
             name="compass",
@@ -114,7 +160,7 @@ BUILTINS = Plugin(
             unit="m",
             estimates="blockade.distance",
             worlds=("pybullet.cone_blockade",),
-            options=_CAMERA_OPTIONS,
+            options=CAMERA_OPTIONS,
         ),
     ),
 )

@@ -13,23 +13,84 @@ where PLUGIN is a `Plugin` (a list of WorldInfo, AgentKindInfo and PerceptionInf
 from __future__ import annotations
 
 import importlib
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from importlib.metadata import entry_points
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.scenario import Value
 
 ENTRY_POINT_GROUP = "cegis.plugins"
 
 
 @dataclass(frozen=True)
 class Quantity:
-    """A named quantity with its SI unit ("" for dimensionless, "name" for a symbolic value)."""
+    """A named quantity with its SI unit ("" for a plain number, "name" for a symbolic value)
+    and what a run accepts: an inclusive range `low`..`high` (SI), whole numbers only, less
+    than the world's property `below` (a car's `lane` < the road's `lanes`). `default` is the
+    value a run takes when a scenario does not set it. This one declaration serves lint, the
+    language server and the runtime: worlds and modules read their values through `value`."""
 
     name: str
     unit: str
     doc: str = ""
+    default: float | None = None
+    low: float | None = None
+    high: float | None = None
+    integer: bool = False
+    below: str = ""
+
+    def problem(self, value: Value, limits: Mapping[str, float] | None = None) -> str | None:
+        """Why a run would refuse `value` (SI) for this quantity, or None. `limits` holds the
+        values of the properties that `below` names."""
+        if self.unit == "name":
+            return None if isinstance(value, str) else f"takes a name, not {value!r}"
+        if isinstance(value, str):
+            return f"takes a number, not the name {value!r}"
+        number = float(value)
+        if not math.isfinite(number):
+            return f"must be a finite number, not {number}"
+        if self.integer and not number.is_integer():
+            return f"must be a whole number, not {number:g}"
+        if (self.low is not None and number < self.low) or (
+            self.high is not None and number > self.high
+        ):
+            return f"must be {self.accepted()}, not {self.show(number)}"
+        limit = (limits or {}).get(self.below) if self.below else None
+        if limit is not None and not number < limit:
+            return f"must be less than {self.below} ({limit:g}), not {number:g}"
+        return None
+
+    def value(
+        self, given: Mapping[str, Value], owner: str, limits: Mapping[str, float] | None = None
+    ) -> float:
+        """The checked value of this quantity in `given` (SI), or its default; a CegisError
+        naming `owner` and the quantity when a run cannot take it."""
+        raw = given.get(self.name, self.default)
+        if raw is None:
+            raise CegisError(f"{owner}: {self.name} must be given")
+        why = self.problem(raw, limits)
+        if why is not None:
+            raise CegisError(f"{owner}: {self.name} {why}")
+        return float(raw)
+
+    def accepted(self) -> str:
+        """What a run accepts, in words: "a whole number in [1, 8]", "at least 0 m/s"."""
+        whole = "a whole number" if self.integer else ""
+        if self.low is not None and self.high is not None:
+            span = f"in [{self.show(self.low)}, {self.show(self.high)}]"
+            return f"{whole or 'a number'} {span}"
+        if self.low is not None:
+            return f"{whole + ', ' if whole else ''}at least {self.show(self.low)}"
+        if self.high is not None:
+            return f"{whole + ', ' if whole else ''}at most {self.show(self.high)}"
+        return whole or "a finite number"
+
+    def show(self, number: float) -> str:
+        return f"{number:g} {self.unit}" if self.unit else f"{number:g}"
 
 
 @dataclass(frozen=True)
@@ -55,6 +116,10 @@ class WorldInfo:
     properties: tuple[Quantity, ...]
     agent_kinds: tuple[str, ...]
     observables: tuple[Quantity, ...] = ()
+    physics_dt: float = 1.0 / 240.0  # s: a scenario's step is a whole number of these
+
+    def quantity(self, name: str) -> Quantity | None:
+        return next((q for q in self.properties if q.name == name), None)
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ in so that values can be shown and read back in the user's unit.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +15,7 @@ from pathlib import Path
 from cegis.diagnostics import CegisError
 from cegis.runtime.expr import Expr, Name
 from cegis.runtime.mtl.formula import Spec
+from cegis.runtime.settings import SEED
 
 Value = float | str
 
@@ -93,10 +95,19 @@ class Param:
     def to_unit(self, value: float) -> float:
         return value / self.scale
 
+    def in_unit(self, value: Value) -> Value:
+        """`value` (SI) as the user reads and writes it: in the declared unit, a name as it is.
+        A numeric option is rounded to 12 digits, so `Options([10, 20]) km/h` reads 10 and 20
+        (what `--param` takes back), not 10.000000000000002."""
+        if isinstance(value, str):
+            return value
+        shown = self.to_unit(float(value))
+        return float(f"{shown:.12g}") if self.categorical else shown
+
     def show(self, value: Value) -> str:
         if isinstance(value, str):
             return repr(value)
-        text = f"{self.to_unit(float(value)):g}"
+        text = f"{self.in_unit(value):g}"
         return f"{text} {self.unit}" if self.unit else text
 
 
@@ -190,8 +201,12 @@ class ControllerParam:
         """`value` (SI) if it lies in the parameter's bounds, else a CegisError saying why."""
         return _within(f"controller parameter {self.name}", value, self.low, self.high, self.show)
 
+    def in_unit(self, value: float) -> float:
+        """`value` (SI) in the declared unit."""
+        return value / self.scale
+
     def show(self, value: float) -> str:
-        text = f"{value / self.scale:g}"
+        text = f"{self.in_unit(value):g}"
         return f"{text} {self.unit}" if self.unit else text
 
 
@@ -251,18 +266,58 @@ class Surrogate:
     units: Mapping[str, str] = field(default_factory=dict)  # state -> its unit, from alpha
 
 
+# The samplers that ship (cegis.runtime.falsify.samplers.SAMPLERS; a test keeps them equal).
+BUILTIN_SAMPLERS = (
+    "annealing",
+    "bayesian",
+    "corners",
+    "cross-entropy",
+    "halton",
+    "random",
+    "sobol",
+)
+
+
+def sampler_names() -> tuple[str, ...]:
+    """The registered falsification samplers, a user's `register_sampler` included, without
+    importing the samplers (and scipy) for `cegis lint`: only a program that imported them can
+    have registered one."""
+    samplers = sys.modules.get("cegis.runtime.falsify.samplers")
+    return tuple(sorted(samplers.SAMPLERS)) if samplers else BUILTIN_SAMPLERS
+
+
+# The fields' metadata declares what lint accepts (cegis.runtime.settings).
 @dataclass(frozen=True)
 class FalsifySettings:
-    sampler: str = "bayesian"
-    budget: int = 200
-    seed: int = 0
+    sampler: str = field(default="bayesian", metadata={"choices": sampler_names})
+    budget: int = field(default=200, metadata={"min": 1})
+    seed: int = field(default=0, metadata=SEED)
 
 
 @dataclass(frozen=True)
 class SynthesizeSettings:
-    restarts: int = 8
-    steps: int = 200
-    seed: int = 0
+    restarts: int = field(default=8, metadata={"min": 1})
+    steps: int = field(default=200, metadata={"min": 1})
+    seed: int = field(default=0, metadata=SEED)
+
+
+# The largest episode a run takes: samples per episode (horizon / step) and simulated time.
+MAX_EPISODE_STEPS = 20_000
+MAX_HORIZON = 3600.0  # s
+
+
+def episode_problem(step: float, horizon: float) -> str | None:
+    """Why a run would refuse an episode of `horizon` s sampled every `step` s, or None."""
+    if not (0 < step < math.inf and 0 < horizon < math.inf):
+        return "the step and the horizon must be positive, finite times"
+    if horizon > MAX_HORIZON:
+        return f"an episode lasts at most {MAX_HORIZON:g} s, not {horizon:g} s"
+    if horizon / step > MAX_EPISODE_STEPS:
+        return (
+            f"an episode has at most {MAX_EPISODE_STEPS:,} steps, not {horizon / step:.4g} "
+            f"({horizon:g} s in steps of {step:g} s)"
+        )
+    return None
 
 
 @dataclass(frozen=True)
@@ -284,6 +339,11 @@ class Scenario:
     signal_units: Mapping[str, str]  # declared unit of every signal of the imported .mtl files
     falsify: FalsifySettings = FalsifySettings()
     synthesize: SynthesizeSettings = SynthesizeSettings()
+
+    def __post_init__(self) -> None:
+        why = episode_problem(self.step, self.horizon)
+        if why is not None:
+            raise CegisError(f"scenario {self.name}: {why}")
 
     @property
     def steps(self) -> int:

@@ -1,7 +1,8 @@
 """`cegis falsify`: search a scenario's parameter space for counterexamples of a controller.
 
 Writes DIR/store.sqlite (every sample, every counterexample trace), DIR/samples.csv (the error
-table) and DIR/falsification.json (the summary). Exit 0: no counterexample, 1: some, 2: bad input.
+table) and DIR/falsification.json (the summary). Exit 0: no counterexample, 1: some, 2: bad
+input, 3: no verdict (every simulation failed).
 """
 
 from __future__ import annotations
@@ -12,7 +13,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from cegis.cli import NO_VERDICT
+from cegis.commands.values import seed
 from cegis.diagnostics import CegisError
+from cegis.files import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sampler", help="sampler name (default: the scenario's falsify setting)")
     parser.add_argument("--budget", type=int, help="number of simulations (default: scenario's)")
     parser.add_argument(
-        "--seed", type=int, help="seed of every random choice (default: scenario's)"
+        "--seed", type=seed, help="seed of every random choice (default: scenario's)"
     )
     parser.add_argument(
         "--out", metavar="DIR", help="run folder (default: runs/<scenario>-falsify-<time>)"
@@ -73,13 +77,13 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and not args.out:
         raise CegisError("--resume needs --out DIR, the folder of the campaign to continue")
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = Path(args.out or f"runs/{scenario.name}-falsify-{stamp}")
+    out = output_folder(args.out or f"runs/{scenario.name}-falsify-{stamp}", "--out")
     if args.resume and not (out / "store.sqlite").exists():
         raise CegisError(f"{out}: no campaign to resume (no store.sqlite)")
     execution = Execution(args.executor, args.workers, args.scheduler, _camera(args.camera))
     result, summary = falsify(scenario, controller, out, config, execution, args.resume)
-    _print_summary(summary, out)
-    return 1 if result.counterexamples else 0
+    _print_summary(summary, result.min_robustness, out)
+    return {"falsified": 1, "not falsified": 0}.get(result.verdict, NO_VERDICT)
 
 
 def _load(path: str) -> Any:
@@ -91,22 +95,33 @@ def _load(path: str) -> Any:
 
 
 def _camera(text: str | None) -> tuple[int, int] | None:
+    """`WxH`, in the range every camera module accepts (cegis.runtime.builtins)."""
+    from cegis.runtime.builtins import CAMERA_OPTIONS
+
     if text is None:
         return None
     width, sep, height = text.lower().partition("x")
-    if not (sep and width.isdigit() and height.isdigit() and int(width) > 0 and int(height) > 0):
+    if not (sep and width.isdigit() and height.isdigit()):
         raise CegisError(f"--camera: {text!r} is not WIDTHxHEIGHT (e.g. 64x48)")
-    return int(width), int(height)
+    size = {"width": int(width), "height": int(height)}
+    for quantity in CAMERA_OPTIONS:
+        quantity.value(size, "--camera")
+    return size["width"], size["height"]
 
 
-def _print_summary(summary: dict[str, Any], out: Path) -> None:
+def _print_summary(summary: dict[str, Any], best: float, out: Path) -> None:
     rate = summary["violation_rate"]
     low, high = rate["interval"]
-    best = summary["min_robustness"]
-    print(
+    counts = (
         f"{summary['simulations']} simulations, {summary['counterexamples']} counterexamples, "
-        f"{summary['errors']} errors; min robustness {best if best is None else f'{best:.4g}'}"
+        f"{summary['errors']} errors"
     )
+    if summary["verdict"] == "no verdict":
+        print(
+            f"{counts}; no verdict: every simulation failed (their errors: {out / 'samples.csv'})"
+        )
+    else:
+        print(f"{counts}; min robustness {best:.4g}")
     if rate["trials"]:
         print(
             f"violation rate {rate['rate']:.3f} ({rate['violations']}/{rate['trials']}), "

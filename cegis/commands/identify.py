@@ -7,7 +7,8 @@ percentile) and the disturbance interval `x' = rhs + [low, high]` the surrogate 
 default only transitions inside phi_M's safe set count (each trace up to its first step outside
 the invariants `always P` of the surrogate's specs: beyond it phi_M is violated anyway);
 --region all counts every transition.
-Exit 0 when every state's declared disturbance covers the samples, 1 when one does not.
+Exit 0 when every state's declared disturbance covers the samples, 1 when one does not, 2 on
+bad input, 3 when there is no verdict (an episode ended in an error, or no transition counted).
 """
 
 from __future__ import annotations
@@ -16,13 +17,15 @@ import argparse
 import json
 import sys
 
-from cegis.diagnostics import CegisError
+from cegis.cli import NO_VERDICT
+from cegis.commands.values import seed
+from cegis.diagnostics import CegisError, describe_failure
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="a .scn file")
     parser.add_argument("--episodes", type=int, default=20, help="episodes to sample (20)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sampled episodes (0)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the sampled episodes (0)")
     parser.add_argument(
         "--gains",
         choices=("random", "initial"),
@@ -48,14 +51,25 @@ def run(args: argparse.Namespace) -> int:
         raise CegisError(f"--episodes must be at least 1, not {args.episodes}")
     scenario = load(args.scenario)
     progress = None if args.json else _progress
-    result = identify(
-        scenario,
-        args.episodes,
-        args.seed,
-        progress=progress,
-        random_gains=args.gains == "random",
-        restrict=args.region == "safe",
-    )
+    try:
+        result = identify(
+            scenario,
+            args.episodes,
+            args.seed,
+            progress=progress,
+            random_gains=args.gains == "random",
+            restrict=args.region == "safe",
+        )
+    except Exception as error:  # an episode, not the input: no verdict
+        print(f"cegis identify: no verdict: {describe_failure(error)}", file=sys.stderr)
+        return NO_VERDICT
+    if result.transitions == 0:
+        print(
+            f"cegis identify: no verdict: no transition counted in {result.region} "
+            "(try more --episodes, or --region all)",
+            file=sys.stderr,
+        )
+        return NO_VERDICT
     if args.json:
         sys.stdout.write(json.dumps({"scenario": scenario.name, **result.to_json()}) + "\n")
     else:

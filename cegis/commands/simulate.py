@@ -2,7 +2,8 @@
 
 Parameter and controller values are read in the unit they are declared in; parameters not
 given take their range's midpoint (or declared default), controller parameters their initial
-values. Exit 0 when every spec of the scenario holds, 1 when one is violated, 2 on bad input.
+values. Exit 0 when every spec of the scenario holds, 1 when one is violated, 2 on bad input,
+3 when the episode ended in an error (no verdict).
 """
 
 from __future__ import annotations
@@ -11,9 +12,10 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 
-from cegis.diagnostics import CegisError
+from cegis.cli import NO_VERDICT
+from cegis.diagnostics import CegisError, describe_failure
+from cegis.files import output_file
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a world parameter in its declared unit (repeatable)",
+        help="world parameters in their declared units: a=1,b=2 (repeatable)",
     )
     parser.add_argument(
         "--controller",
@@ -45,17 +47,21 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario)
     params = scenario.params.complete(parse_params(scenario, args.param))
     controller = parse_controller(scenario, args.controller)
-    if args.gif and not Path(args.gif).resolve().parent.is_dir():
-        raise CegisError(f"--gif: no directory {Path(args.gif).resolve().parent}")
+    if args.gif:
+        output_file(args.gif, "--gif")
     frames: list = []
     options = EpisodeOptions(on_frame=frames.append if args.gif else None)
-    trace = run_episode(scenario, params, controller, options)
-    robustness = evaluate_specs(scenario.specs, trace)
+    try:
+        trace = run_episode(scenario, params, controller, options)
+        robustness = evaluate_specs(scenario.specs, trace)
+    except Exception as error:  # the episode, not the input: no verdict
+        print(f"cegis simulate: no verdict: {describe_failure(error)}", file=sys.stderr)
+        return NO_VERDICT
     if args.gif:
         write_gif(args.gif, frames, scenario.step)
-    shown_params = {p.name: _in_unit(p, params[p.name]) for p in scenario.params.params}
+    shown_params = {p.name: p.in_unit(params[p.name]) for p in scenario.params.params}
     shown_controller = {
-        p.name: trace.controller[p.name] / p.scale for p in scenario.controller.params
+        p.name: p.in_unit(trace.controller[p.name]) for p in scenario.controller.params
     }
     if args.json:
         record = trace.to_json()
@@ -86,14 +92,15 @@ def write_gif(path: str, frames: list, step: float) -> None:
     ]
     try:
         images[0].save(
-            path, save_all=True, append_images=images[1:], duration=int(step * 1000), loop=0
+            path,
+            format="GIF",  # whatever the name ends with
+            save_all=True,
+            append_images=images[1:],
+            duration=int(step * 1000),
+            loop=0,
         )
     except OSError as error:
-        raise CegisError(f"--gif: cannot write {path}: {error}") from error
-
-
-def _in_unit(param, value):
-    return value if isinstance(value, str) else param.to_unit(float(value))
+        raise CegisError(f"--gif: cannot write {path}: {error.strerror or error}") from error
 
 
 def _finite(value: float) -> float | None:

@@ -2,17 +2,32 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 from collections.abc import Iterable
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Scenario, Value
+from cegis.runtime.settings import SEED, problem
+
+
+def seed(text: str) -> int:
+    """An argparse type: a seed, a whole number in the range every seed takes."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    why = problem(value, SEED)
+    if why is not None:
+        raise argparse.ArgumentTypeError(f"a seed {why}, not {value}")
+    return value
 
 
 def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:
-    """`--param NAME=VALUE` items -> SI values (a number in the declared unit, or an option)."""
+    """`NAME=VALUE,NAME=VALUE` groups (`--param`, repeatable) -> SI values (a number in the
+    declared unit, or an option)."""
     values: dict[str, Value] = {}
-    for item in items:
+    for item in _items(items):
         name, raw = _split(item, "--param")
         param = scenario.params[name]
         if param.categorical and not _is_number(raw):
@@ -30,19 +45,23 @@ def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, floa
     template = scenario.controller
     known = {p.name: p for p in template.params}
     values = template.initial()
-    for group in items:
-        for item in filter(None, (part.strip() for part in group.split(","))):
-            name, raw = _split(item, "--controller")
-            if name not in known:
-                names = ", ".join(known) or "none"
-                raise CegisError(
-                    f"--controller: controller {template.name} has no parameter {name!r} ({names})"
-                )
-            if not _is_number(raw):
-                raise CegisError(f"--controller: {name}={raw!r} is not a number")
-            param = known[name]
-            values[name] = param.check(float(raw) * param.scale)
+    for item in _items(items):
+        name, raw = _split(item, "--controller")
+        if name not in known:
+            names = ", ".join(known) or "none"
+            raise CegisError(
+                f"--controller: controller {template.name} has no parameter {name!r} ({names})"
+            )
+        if not _is_number(raw):
+            raise CegisError(f"--controller: {name}={raw!r} is not a number")
+        param = known[name]
+        values[name] = param.check(float(raw) * param.scale)
     return values
+
+
+def _items(groups: Iterable[str]) -> list[str]:
+    """`a=1,b=2` groups (each flag may be repeated) -> ["a=1", "b=2"]."""
+    return [part.strip() for group in groups for part in group.split(",") if part.strip()]
 
 
 def _split(item: str, flag: str) -> tuple[str, str]:

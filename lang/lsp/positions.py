@@ -1,8 +1,9 @@
 """Positions: our 1-based (line, column) in code points <-> LSP's 0-based (line, character).
 
 LSP counts `character` in the code units of the negotiated position encoding: UTF-16 by default
-(an emoji is two units), UTF-8 or UTF-32 if the client asks for them. Lines are split at "\\n",
-as the parser counts them. Positions outside the text are clamped to it, never an error.
+(an emoji is two units), UTF-8 or UTF-32 if the client asks for them. Lines end at "\\n",
+"\\r\\n" or "\\r" (cegis.lang.syntax.one_line_end), as LSP and the parser count them. Positions
+outside the text are clamped to it, never an error.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 from lsprotocol import types
 
 from cegis.diagnostics import Span
+from cegis.lang.syntax import one_line_end
 
 UTF8 = "utf-8"
 UTF16 = "utf-16"
@@ -38,7 +40,7 @@ class LineIndex:
     """The lines of one text, for converting positions in both directions."""
 
     def __init__(self, text: str, encoding: str = UTF16) -> None:
-        self.lines = text.split("\n")
+        self.lines = one_line_end(text).split("\n")
         self.encoding = encoding if encoding in (UTF8, UTF16, UTF32) else UTF16
 
     def to_lsp(self, line: int, column: int) -> types.Position:

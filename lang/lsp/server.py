@@ -23,6 +23,7 @@ from pygls import uris
 from pygls.lsp.server import LanguageServer
 
 from cegis.diagnostics import Diagnostic, Severity, Span
+from cegis.files import FileError
 from cegis.lang.analysis import Analysis
 from cegis.lang.lsp import features
 from cegis.lang.lsp.positions import LineIndex
@@ -135,9 +136,10 @@ class CegisLanguageServer(LanguageServer):
                 return document.source
         return None
 
-    def read(self, path: str) -> str | None:
-        """Another file's text: the open buffer if there is one, else the disk."""
-        from cegis.lang.loader import read_disk  # what `cegis lint` reads: None if not UTF-8
+    def read(self, path: str) -> str:
+        """Another file's text: the open buffer if there is one, else the disk (what `cegis
+        lint` reads: a FileError when it is not a regular UTF-8 file of bounded size)."""
+        from cegis.lang.loader import read_disk
 
         text = self.open_text(path)
         return text if text is not None else read_disk(path)
@@ -213,8 +215,9 @@ class CegisLanguageServer(LanguageServer):
             entry = self.current(uri)
             if entry is not None and path_key(entry.analysis.file) == key:
                 return types.Location(uri=uri, range=entry.index.range(span))
-        text = self.read(span.file)
-        if text is None:
+        try:
+            text = self.read(span.file)
+        except FileError:
             return None
         uri = uris.from_fs_path(os.path.abspath(span.file)) or span.file
         return types.Location(uri=uri, range=LineIndex(text, self.encoding).range(span))

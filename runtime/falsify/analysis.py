@@ -100,20 +100,17 @@ def explain(
 
 def _condition(param: Param, low: float, high: float) -> str:
     d = param.distribution
-    if isinstance(d, Options):
-        chosen = [v for i, v in enumerate(d.values) if low < i <= high]
-        return f"{param.name} in {{{', '.join(str(v) for v in chosen)}}}"
     unit = f" {param.unit}" if param.unit else ""
+    if isinstance(d, Options):
+        chosen = [param.in_unit(v) for i, v in enumerate(d.values) if low < i <= high]
+        names = ", ".join(v if isinstance(v, str) else f"{v:g}" for v in chosen)
+        numeric = not any(isinstance(v, str) for v in chosen)
+        return f"{param.name} in {{{names}}}" + (unit if numeric else "")
     if math.isinf(low):
         return f"{param.name} <= {high:.4g}{unit}"
     if math.isinf(high):
         return f"{param.name} > {low:.4g}{unit}"
     return f"{param.name} in [{low:.4g}, {high:.4g}]{unit}"
-
-
-def shown(param: Param, value: Value) -> Value:
-    """A value in the parameter's declared unit (options as they are)."""
-    return value if isinstance(value, str) or param.categorical else param.to_unit(float(value))
 
 
 def write_csv(
@@ -134,7 +131,7 @@ def write_csv(
         writer.writerow(header)
         for s in samples:
             row: list[object] = [s.index]
-            row += [shown(p, s.params[p.name]) for p in space.params]
+            row += [p.in_unit(s.params[p.name]) for p in space.params]
             row += [s.robustness.get(spec, "") for spec in specs]
             row += [int(s.violated), s.status, s.attempts, f"{s.duration:.4f}", s.error or ""]
             writer.writerow(row)

@@ -27,8 +27,10 @@ from cegis.runtime.falsify.samplers import sampler_class
 from cegis.runtime.falsify.search import PerSpecSearch
 from cegis.runtime.falsify.store import Sample, Store
 from cegis.runtime.scenario import Value
+from cegis.runtime.settings import SEED, check_fields
 
 _POLL = 0.2  # s between checks for finished or overdue samples
+_FLAGS = {"budget": "--budget", "seed": "--seed", "batch": "the batch size"}
 
 
 @dataclass(frozen=True)
@@ -37,21 +39,18 @@ class CampaignConfig:
     and `retries`, which only decide how failures are handled)."""
 
     sampler: str = "random"
-    budget: int = 100
-    seed: int = 0
-    batch: int = 8
+    budget: int = field(default=100, metadata={"min": 1})
+    seed: int = field(default=0, metadata=SEED)
+    batch: int = field(default=8, metadata={"min": 1})
     timeout: float | None = 300.0  # s per episode attempt; None for no limit
-    retries: int = 1
+    retries: int = field(default=1, metadata={"min": 0})
     sampler_params: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         sampler_class(self.sampler)
-        if self.budget < 1:
-            raise CegisError(f"--budget must be at least 1, got {self.budget}")
-        if self.batch < 1:
-            raise CegisError(f"the batch size must be at least 1, got {self.batch}")
-        if self.timeout is not None and self.timeout <= 0:
-            raise CegisError(f"--timeout must be positive, got {self.timeout:g}")
+        check_fields(self, lambda name: _FLAGS.get(name, name))
+        if self.timeout is not None and not (0 < self.timeout < math.inf):
+            raise CegisError(f"--timeout must be a positive number of seconds, not {self.timeout}")
 
     def identity(self, problem: Problem) -> dict[str, Any]:
         record = asdict(self)
@@ -80,6 +79,14 @@ class CampaignResult:
     def min_robustness(self) -> float:
         values = [r for s in self.samples for r in s.robustness.values() if not math.isnan(r)]
         return min(values, default=math.nan)
+
+    @property
+    def verdict(self) -> str:
+        """ "falsified" (some sample violates a spec), "not falsified" (no sample that ran to
+        the end does) or "no verdict" (none ran to the end: every simulation failed)."""
+        if self.counterexamples:
+            return "falsified"
+        return "not falsified" if any(s.status == "ok" for s in self.samples) else "no verdict"
 
     @property
     def first_counterexample(self) -> int | None:

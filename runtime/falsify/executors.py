@@ -11,8 +11,11 @@ running task); on Dask the cluster itself restarts dead workers, and a hung task
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
 
@@ -33,10 +36,28 @@ _ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPE
 
 
 def _worker_start() -> None:
-    """In each local worker: one thread per numeric library (set before any of them loads), and
-    whatever a simulator prints to stdout goes to stderr, so the command's output stays clean."""
+    """In each local worker: die with the parent, one thread per numeric library (set before any
+    of them loads), and whatever a simulator prints to stdout goes to stderr, so the command's
+    output stays clean."""
+    _die_with_parent()
     os.environ.update(_ONE_THREAD)
     os.dup2(2, 1)
+
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with_parent() -> None:
+    """Have the kernel kill this process when its parent dies, however it dies (kill -9
+    included: a pool worker would otherwise wait for work forever, and keep the resource
+    tracker alive with it). Linux only; elsewhere a worker outlives a killed parent."""
+    if not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    parent = multiprocessing.parent_process()
+    if parent is not None and os.getppid() != parent.pid:  # it died before prctl took effect
+        os._exit(1)
 
 
 class Engine:
@@ -111,8 +132,9 @@ class DaskEngine(Engine):
                 self.client = Client(self._cluster)
             else:
                 self.client = Client(scheduler, timeout="10s")
-        except OSError as error:
-            raise CegisError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
+        except (OSError, ValueError, TypeError) as error:  # unreachable, or a malformed address
+            where = "start a local Dask cluster" if scheduler is None else f"reach {scheduler!r}"
+            raise CegisError(f"--executor dask: cannot {where}: {error}") from None
         threads = self.client.nthreads()
         crowded = sorted(w for w, n in threads.items() if n > 1)
         if crowded:

@@ -10,12 +10,12 @@ from __future__ import annotations
 import signal
 import threading
 import time
-import traceback
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from cegis.diagnostics import describe_failure
 from cegis.runtime.scenario import ParamSpace, Value
 from cegis.runtime.trace import Trace
 
@@ -93,9 +93,7 @@ def run_sample(problem: Problem, params: Mapping[str, Value], timeout: float | N
     except EpisodeTimeout as error:
         outcome = Outcome("timeout", error=str(error))
     except Exception as error:  # a broken episode must not stop the campaign
-        last = traceback.extract_tb(error.__traceback__)[-1:]
-        where = f" at {last[0].filename}:{last[0].lineno}" if last else ""
-        outcome = Outcome("error", error=f"{type(error).__name__}: {error}{where}")
+        outcome = Outcome("error", error=describe_failure(error))
     if not outcome.violated:
         outcome.trace = None
     outcome.duration = time.perf_counter() - start

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from cegis.files import MAX_SOURCE_BYTES, read_bytes
 from cegis.runtime.falsify import chasing_cars, synthetic
 from cegis.runtime.scenario import Param, ParamSpace, Range, Scenario, Value
 from cegis.runtime.trace import Trace
@@ -45,7 +46,9 @@ class ScenarioProblem:
     def describe(self) -> dict[str, Any]:
         """Path and content digest of the .scn file, controller, specs and episode options."""
         source = Path(self.scenario.source)
-        digest = hashlib.sha256(source.read_bytes()).hexdigest() if source.is_file() else None
+        digest = None
+        if source.is_file():
+            digest = hashlib.sha256(read_bytes(source, MAX_SOURCE_BYTES)).hexdigest()
         return {
             "kind": "scenario",
             "scenario": str(source.resolve()),

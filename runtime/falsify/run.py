@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.falsify.analysis import explain, shown, violation_rate, write_csv
+from cegis.runtime.falsify.analysis import explain, violation_rate, write_csv
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig, CampaignResult
 from cegis.runtime.falsify.executors import open_engine
 from cegis.runtime.falsify.problems import ScenarioProblem
@@ -49,21 +49,46 @@ def falsify(
     returns the result and the falsification.json record."""
     out = Path(out)
     problem = ScenarioProblem(scenario, dict(controller), execution.camera_size)
-    with Store(out / "store.sqlite") as store:
-        campaign = Campaign(problem, config, store)
-        campaign.prepare(resume)
-        with open_engine(execution.executor, execution.workers, execution.scheduler) as engine:
-            progress = progress_for(config.budget) if execution.progress else None
-            campaign.on_sample = progress
-            try:
-                result = campaign.run(engine, resume)
-            finally:
-                if progress is not None:
-                    progress.close()
+    path = out / "store.sqlite"
+    new = [folder for folder in (out, *out.parents) if not folder.exists()]
+    fresh = not path.exists()
+    try:
+        with Store(path) as store:
+            campaign = Campaign(problem, config, store)
+            campaign.prepare(resume)
+            with open_engine(execution.executor, execution.workers, execution.scheduler) as engine:
+                progress = progress_for(config.budget) if execution.progress else None
+                campaign.on_sample = progress
+                try:
+                    result = campaign.run(engine, resume)
+                finally:
+                    if progress is not None:
+                        progress.close()
+    except BaseException:
+        if fresh:
+            _discard(path, new)
+        raise
     summary = summarize(problem, config, result, execution.executor)
     write_csv(result.samples, scenario.params, problem.specs, out / "samples.csv")
     (out / "falsification.json").write_text(json.dumps(summary, indent=2) + "\n")
     return result, summary
+
+
+def _discard(path: Path, folders: list[Path]) -> None:
+    """Undo a campaign that failed before its first sample was stored (a bad scheduler, a
+    worker pool that would not start, an interrupt): its store and the folders it made, so
+    that the same command can run again."""
+    if path.exists():
+        with Store(path) as store:
+            if store.samples():
+                return
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            Path(f"{path}{suffix}").unlink(missing_ok=True)
+    for folder in folders:  # deepest first
+        try:
+            folder.rmdir()
+        except OSError:  # not empty, or not ours to remove
+            return
 
 
 def _number(value: float) -> float | None:
@@ -82,7 +107,7 @@ def summarize(
         "scenario": str(scenario.source),
         "name": scenario.name,
         "units": UNITS_NOTE,
-        "controller": {p.name: problem.controller[p.name] / p.scale for p in template.params},
+        "controller": {p.name: p.in_unit(problem.controller[p.name]) for p in template.params},
         "controller_units": {p.name: p.unit for p in template.params},
         "param_units": {p.name: p.unit for p in space.params},
         "specs": list(problem.specs),
@@ -91,6 +116,7 @@ def summarize(
         "budget": config.budget,
         "batch": config.batch,
         "executor": executor,
+        "verdict": result.verdict,
         "simulations": len(result.samples),
         "errors": len(result.errors),
         "counterexamples": len(result.counterexamples),
@@ -107,7 +133,7 @@ def summarize(
         "counterexample_samples": [
             {
                 "index": s.index,
-                "params": {p.name: shown(p, s.params[p.name]) for p in space.params},
+                "params": {p.name: p.in_unit(s.params[p.name]) for p in space.params},
                 "robustness": {k: _number(v) for k, v in s.robustness.items()},
                 "violated": s.violated_specs,
             }

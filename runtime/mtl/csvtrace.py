@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from cegis.diagnostics import CegisError, Diagnostic, Severity
+from cegis.files import MAX_TRACE_BYTES, NotText, read_text
 
 TIME_COLUMNS = ("time", "t")
 
@@ -58,10 +59,8 @@ def read_csv_trace(path: str | Path) -> CsvTrace:
     """Parse the CSV file at `path`; a CegisError with the line of the first problem otherwise."""
     name = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CegisError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
+        text = read_text(path, MAX_TRACE_BYTES)
+    except NotText:
         raise CegisError(f"{name}: not a text (UTF-8) file") from None
     lines = [(k, line) for k, line in enumerate(text.splitlines(), start=1) if line.strip()]
     if not lines:

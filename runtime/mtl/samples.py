@@ -12,6 +12,9 @@ from cegis.diagnostics import CegisError
 from cegis.runtime.mtl.formula import Interval
 
 _TOLERANCE = 1e-9
+# Sample counts are capped here: a bound this many samples away (`always[0, 1e308 s]`) lies
+# beyond the end of any trace, so it means what the trace's end means.
+BEYOND = 2**62
 
 
 def _near_integer(x: float) -> int | None:
@@ -22,6 +25,8 @@ def _near_integer(x: float) -> int | None:
 def samples_ceil(seconds: float, dt: float) -> int:
     """The smallest sample count k with k * dt >= seconds (up to rounding error)."""
     q = seconds / dt
+    if not q < BEYOND:
+        return BEYOND
     k = _near_integer(q)
     return k if k is not None else math.ceil(q)
 
@@ -29,6 +34,8 @@ def samples_ceil(seconds: float, dt: float) -> int:
 def samples_floor(seconds: float, dt: float) -> int:
     """The largest sample count k with k * dt <= seconds (up to rounding error)."""
     q = seconds / dt
+    if not q < BEYOND:
+        return BEYOND
     k = _near_integer(q)
     return k if k is not None else math.floor(q)
 

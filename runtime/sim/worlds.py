@@ -7,6 +7,8 @@ import math
 from collections.abc import Mapping, Sequence
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.builtins import BLOCKADE, CAR, CONE_BLOCKADE, STRAIGHT_ROAD
+from cegis.runtime.registry import AgentKindInfo, Quantity, WorldInfo
 from cegis.runtime.scenario import Value
 from cegis.runtime.sim import props
 from cegis.runtime.sim.camera import CameraSpec, Frame, render
@@ -29,26 +31,25 @@ _INVISIBLE = (1.0, 1.0, 1.0, 0.0)
 _CAR_GROUP = 2  # cars collide with the ground, never with each other
 
 
-def _number(properties: Mapping[str, Value], name: str, default: float) -> float:
-    value = properties.get(name, default)
-    if isinstance(value, str):
-        raise CegisError(f"property {name} must be a number, not {value!r}")
-    return float(value)
+def _declared(kind: AgentKindInfo, name: str) -> Quantity:
+    return next(q for q in kind.properties if q.name == name)
 
 
 class StraightRoad(World):
-    """A straight road along +x with `lanes` lanes; cars start at x = 0 (or where placed)."""
+    """A straight road along +x with `lanes` lanes; cars start at x = 0 (or where placed).
+    Its properties and its agents' are read through their declarations in `info` (ranges and
+    defaults: cegis.runtime.builtins)."""
+
+    info: WorldInfo = STRAIGHT_ROAD
+    physics_dt = STRAIGHT_ROAD.physics_dt
 
     def __init__(self, cid: int, properties: Mapping[str, Value], agents: Sequence[AgentSetup]):
         super().__init__(cid, properties, agents)
-        lanes = int(_number(properties, "lanes", 3))
-        if lanes < 1:
-            raise CegisError(f"property lanes must be at least 1, not {lanes}")
         self.road = Road(
-            lanes=lanes,
-            lane_width=_number(properties, "lane_width", 3.5),
-            light=_number(properties, "light", 1.0),
-            asphalt=_number(properties, "asphalt", 0.28),
+            lanes=int(self._property("lanes")),
+            lane_width=self._property("lane_width"),
+            light=self._property("light"),
+            asphalt=self._property("asphalt"),
         )
         self.road.build(cid)
         self.time = 0.0
@@ -62,6 +63,12 @@ class StraightRoad(World):
         self.ego = self.cars[self.ego_name]
         paint(cid, self.ego.body, _INVISIBLE)
         self.launched = False
+
+    def _property(self, name: str) -> float:
+        """A world property by its declaration (a subclass's, else the straight road's)."""
+        declared = self.info.quantity(name) or STRAIGHT_ROAD.quantity(name)
+        assert declared is not None, name
+        return declared.value(self.properties, f"world {self.info.name}")
 
     def launch(self) -> None:
         """Let every car settle standing, give each its initial speed and let it roll into its
@@ -81,20 +88,14 @@ class StraightRoad(World):
             p.stepSimulation(physicsClientId=self.cid)
         return steps
 
-    def _lane(self, agent: AgentSetup) -> int:
-        lane = int(_number(agent.properties, "lane", 0))
-        if not 0 <= lane < self.road.lanes:
-            raise CegisError(f"{agent.name}: lane {lane} is not one of 0..{self.road.lanes - 1}")
-        return lane
-
     def _add_car(self, agent: AgentSetup, x: float = 0.0) -> Car:
-        lane = self._lane(agent)
-        pose = Pose(
-            x,
-            self.road.lane_center(lane) + _number(agent.properties, "lane_offset", 0.0),
-            _number(agent.properties, "heading", 0.0),
-        )
-        speed = _number(agent.properties, "speed", 0.0)
+        def car(name: str) -> float:
+            limits = {"lanes": self.road.lanes}
+            return _declared(CAR, name).value(agent.properties, agent.name, limits)
+
+        lane = int(car("lane"))
+        pose = Pose(x, self.road.lane_center(lane) + car("lane_offset"), car("heading"))
+        speed = car("speed")
         self.start_poses[agent.name] = pose
         # Created ROLL_TIME of travel behind its starting pose: `launch` rolls it there.
         back = speed * ROLL_TIME
@@ -151,18 +152,19 @@ class ConeBlockade(StraightRoad):
     CAR_BEHIND_CONES = 7.0  # m from the cone line to the broken car's centre
     TRAFFIC_SPACING = 30.0  # m between the cars of the free lanes
 
+    info = CONE_BLOCKADE
+
     def __init__(self, cid: int, properties: Mapping[str, Value], agents: Sequence[AgentSetup]):
-        settings = {"lanes": 3, **properties}
-        super().__init__(cid, settings, agents)
-        if self.road.lanes < 3:
-            raise CegisError("pybullet.cone_blockade needs at least 3 lanes (2 blocked, 1 free)")
+        super().__init__(cid, properties, agents)
         ego = self.start_poses[self.ego_name]
         self.blockade = agent_of_kind(agents, "Blockade")
         distance = _placed(self.blockade, "ahead", self.ego_name, 50.0)
         self.cone_x = ego.x + WHEELBASE + FRONT_OVERHANG + distance
         self._add_cones(cid)
-        hue = _number(self.blockade.properties if self.blockade else {}, "car_hue", 0.6)
-        yaw = _number(self.blockade.properties if self.blockade else {}, "car_yaw", 0.0)
+        blockade = self.blockade.properties if self.blockade else {}
+        name = self.blockade.name if self.blockade else "blockade"
+        hue = _declared(BLOCKADE, "car_hue").value(blockade, name)
+        yaw = _declared(BLOCKADE, "car_yaw").value(blockade, name)
         self._add_broken_car(cid, hue, yaw)
         self.follower_name: str | None = None
         follower = agent_of_kind(agents, "Follower")
@@ -175,7 +177,7 @@ class ConeBlockade(StraightRoad):
             self._add_car(setup, x)
             paint(cid, self.cars[follower.name].body, _INVISIBLE)  # no camera looks back
             self.follower_name = follower.name
-        self.traffic_speed = _number(properties, "traffic_speed", 12.0)
+        self.traffic_speed = self._property("traffic_speed")
         self.traffic: list[tuple[int, float, float]] = []  # body, x at t = 0, y
         for lane in range(2, self.road.lanes):
             for k in range(-1, 3):
@@ -193,8 +195,6 @@ class ConeBlockade(StraightRoad):
         ]
 
     def _add_broken_car(self, cid: int, hue: float, yaw: float) -> None:
-        if not 0.0 <= hue <= 1.0:
-            raise CegisError(f"car_hue must lie in [0, 1], not {hue:g}")
         pose = Pose(self.cone_x + self.CAR_BEHIND_CONES, self.road.lane_width * 0.8, yaw)
         self.broken_car = props.add_car(cid, pose, colorsys.hsv_to_rgb(hue, 0.85, 0.9))
 

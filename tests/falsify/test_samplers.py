@@ -78,7 +78,37 @@ def test_failed_samples_nan_or_infinite_robustness_are_survived(name):
     for values in ([math.nan] * 4, [math.inf, -math.inf, math.nan, 1.0], [0.5, 0.2, math.nan, 3]):
         batch = sampler.propose(4)
         sampler.observe(batch, values)
-    assert len(sampler.propose(3)) == 3
+    batch = sampler.propose(3)
+    assert len(batch) == 3
+    for a in batch:  # valid assignments, no NaN leaked into a proposal
+        assert SPACE.complete(a) == a
+        assert all(math.isfinite(v) for v in a.values() if not isinstance(v, str))
+
+
+def _failing(a):
+    """The objective, with every episode failing (NaN) where car is "van"."""
+    return math.nan if a["car"] == "van" else objective(a)
+
+
+@pytest.mark.parametrize("name", ["cross-entropy", "annealing", "bayesian"])
+def test_active_samplers_are_not_drawn_to_where_episodes_fail(name):
+    # A sampler that took a failure for a low robustness, or stayed most uncertain where
+    # episodes fail, would spend its budget there (measured: 90-95% of the later proposals).
+    def run(sampler_name, seed):
+        sampler = make_sampler(sampler_name, SPACE, seed=seed)
+        values, late = [], []
+        for b in range(12):
+            batch = sampler.propose(5)
+            rho = [_failing(a) for a in batch]
+            sampler.observe(batch, rho)
+            values += [r for r in rho if not math.isnan(r)]
+            late += [a["car"] == "van" for a in batch] if b >= 6 else []
+        return min(values, default=math.inf), np.mean(late)
+
+    ours = [run(name, s) for s in range(8)]
+    baseline = [run("random", s) for s in range(8)]
+    assert np.median([share for _, share in ours]) < 0.25  # random: 1/3
+    assert np.median([best for best, _ in ours]) < np.median([best for best, _ in baseline])
 
 
 def test_bayesian_explores_categorical_options_and_finds_the_best():

@@ -99,3 +99,42 @@ def test_csv_has_one_row_per_sample_in_declared_units(tmp_path):
     assert float(rows[0]["v0 [km/h]"]) == pytest.approx(18.0)
     assert rows[0]["violated"] == "1" and rows[0]["rho_spec"] == "-0.25"
     assert rows[1]["status"] == "error" and rows[1]["rho_spec"] == ""
+
+
+def test_numeric_options_are_shown_and_read_back_in_their_declared_unit(tmp_path):
+    # param v0 = Options([10, 20, 30]) km/h: stored in SI, every value a user reads in km/h
+    v0 = Param("v0", Options(tuple(v / 3.6 for v in (10, 20, 30))), "km/h", 1 / 3.6)
+    gap = Param("gap", Options((5.0, 10.0)), "m")
+    space = ParamSpace((v0, gap))
+    samples = [
+        Sample(i, {"v0": v / 3.6, "gap": g}, {"spec": -1.0 if v == 30 else 1.0})
+        for i, (v, g) in enumerate([(v, g) for v in (10, 20, 30) for g in (5.0, 10.0)] * 5)
+    ]
+    write_csv(samples, space, ["spec"], tmp_path / "t.csv")
+    rows = list(csv.DictReader((tmp_path / "t.csv").read_text().splitlines()))
+    assert [r["v0 [km/h]"] for r in rows[:3]] == ["10.0", "10.0", "20.0"]
+    assert explain(samples, space) == ["v0 in {30} km/h  (10 of 10 violate)"]
+    assert [v0.in_unit(v) for v in v0.distribution.values] == [10, 20, 30]
+    assert v0.show(30 / 3.6) == "30 km/h"
+    # what a user reads is what --param takes back
+    from types import SimpleNamespace
+
+    from cegis.commands.values import parse_params
+
+    scenario = SimpleNamespace(params=space)
+    replay = space.complete(parse_params(scenario, [f"v0={rows[2]['v0 [km/h]']},gap=10"]))
+    assert replay == {"v0": 20 / 3.6, "gap": 10.0}
+    with pytest.raises(CegisError, match=r"v0: 2.78 km/h is not one of 10 km/h, 20 km/h"):
+        space.complete(parse_params(scenario, ["v0=2.78"]))
+
+
+def test_the_verdict_of_a_campaign_is_no_verdict_when_every_simulation_failed():
+    from cegis.runtime.falsify.campaign import CampaignResult
+
+    failed = [Sample(i, {"x": 0.1}, {}, "error", "boom", 2) for i in range(2)]
+    ok = Sample(2, {"x": 0.5}, {"spec": 0.5})
+    bad = Sample(3, {"x": 0.9}, {"spec": -0.5})
+    assert CampaignResult(failed, 1.0).verdict == "no verdict"
+    assert CampaignResult([*failed, ok], 1.0).verdict == "not falsified"
+    assert CampaignResult([*failed, ok, bad], 1.0).verdict == "falsified"
+    assert CampaignResult([], 0.0).verdict == "no verdict"

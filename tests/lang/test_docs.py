@@ -40,6 +40,24 @@ def test_every_registered_world_kind_and_module_is_documented():
     assert names - WORDS == set()
 
 
+def test_every_shipped_property_is_documented_with_its_default_and_what_a_run_accepts():
+    from cegis.runtime.builtins import BUILTINS
+
+    row = re.compile(r"^\|([^|]+)\| `(\w+)`[^|]*\|([^|]*)\|([^|]*)\|([^|]*)\|$", re.M)
+    documented = {}
+    for owners, name, unit, default, accepted in row.findall(DOC):
+        for owner in re.findall(r"`([\w.]+)`", owners):
+            documented[(owner, name)] = (unit.strip(), default.strip(), accepted.strip())
+    owners = [*BUILTINS.worlds, *BUILTINS.agent_kinds]
+    declared = [(o.name, q) for o in owners for q in o.properties]
+    declared += [(m.name, q) for m in BUILTINS.perception for q in m.options]
+    for owner, q in declared:
+        unit, default, accepted = documented[(owner, q.name)]
+        assert (unit, accepted) == (q.unit, q.accepted()), (owner, q.name)
+        if q.default is not None:
+            assert default == f"{q.default:g}", (owner, q.name)
+
+
 def test_the_code_table_is_the_code_list():
     table = dict(re.findall(r"^\| ([EWI]\d{3}) \| (.+) \|$", DOC, re.M))
     assert set(table) == set(CODES)

@@ -7,6 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cegis.lang import analyze, lint_paths
+from cegis.lang.syntax import one_line_end
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = {
@@ -26,13 +27,13 @@ FUZZ = settings(
 PIECES = st.sampled_from(
     ["(", ")", "[", "]", ",", "=", "'", "\n", "\n  ", "\n    ", " if ", " then ", " else ",
      " and ", "always", "[0, 4 s]", "E(", "ego.", " m", " km/h", "->", "#", '"', "+ [-1, 1]",
-     "param x = Range(0, 1)\n", "spec", "surrogate\n", "\t", "\x00", "é", "1e", "..."]
+     "param x = Range(0, 1)\n", "spec", "surrogate\n", "\t", "\x00", "é", "1e", "...", "\r"]
 )  # fmt: skip
 
 
 def check(text: str, file: str) -> None:
     analysis = analyze(text, file)
-    lines = text.split("\n")
+    lines = one_line_end(text).split("\n")  # "\r\n" and a lone "\r" end lines too
     for d in analysis.diagnostics:
         assert d.code != "E999", d.message
         assert d.file == file

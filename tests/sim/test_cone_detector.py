@@ -34,6 +34,10 @@ def test_an_orange_car_behind_the_cones_changes_the_estimate():
 
 
 def test_tiny_training_run_is_deterministic_and_loads_back(tmp_path):
+    import torch
+
+    from cegis.runtime.sim.perception.cone_net import to_tensor
+
     first = train(seed=5, frames=8, epochs=1, channels=(4, 4))
     again = train(seed=5, frames=8, epochs=1, channels=(4, 4))
     for key, value in first.net.state_dict().items():
@@ -42,6 +46,20 @@ def test_tiny_training_run_is_deterministic_and_loads_back(tmp_path):
     path = tmp_path / "cones.pt"
     first.save(path)
     loaded = ConeModel.load(path)
-    rgb = np.zeros((48, 64, 3), np.uint8)
-    assert loaded.box(rgb) == first.box(rgb)
-    assert loaded.info["seed"] == 5
+    # The loaded network computes what the trained one does, on a real frame with cones in it.
+    world = blockade_world(hue=0.6, yaw=0.0, traffic_shift=0.0)
+    place_ego(world, 8.0, 0.0, 0.0)
+    rgb = world.render(CAMERA).rgb
+    with torch.no_grad():
+        trained, back = first.net(to_tensor(rgb)), loaded.net(to_tensor(rgb))
+    assert float(trained.std()) > 0 and torch.equal(trained, back)
+    assert (loaded.distance, loaded.reference_height, loaded.threshold) == (
+        first.distance,
+        first.reference_height,
+        first.threshold,
+    )
+    assert loaded.info["seed"] == 5 and loaded.info["threads"] == torch.get_num_threads()
+    # The shipped detector keeps its detection through a save and a load.
+    shipped_model().save(tmp_path / "shipped.pt")
+    box = shipped_model().box(rgb)
+    assert box is not None and ConeModel.load(tmp_path / "shipped.pt").box(rgb) == box

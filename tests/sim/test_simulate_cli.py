@@ -81,7 +81,7 @@ def test_a_violation_exits_1(tmp_path, capsys):
         (["--param", "v0=fast"], "'fast' is not a number"),
         (["--controller", "p1=1"], "controller parameter p1: 1 is outside [-6, 0]"),
         (["--controller", "p9=1"], "has no parameter 'p9'"),
-        (["--gif", "/no/such/folder/view.gif"], "--gif: no directory /no/such/folder"),
+        (["--gif", "/no/such/folder/view.gif"], "--gif: no folder /no/such/folder"),
     ],
 )
 def test_bad_values_are_one_line_errors_with_exit_2(tmp_path, capsys, args, message):

@@ -6,6 +6,7 @@ campaign and the CLI find it by name and need no change.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -34,10 +35,20 @@ SAMPLERS: dict[str, type[Sampler]] = {
 }
 
 
+# What a .scn file parses as one name: words joined by dashes or dots (`cross-entropy`).
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:[-.][A-Za-z_][A-Za-z0-9_]*)*")
+
+
 def register_sampler(name: str, cls: type[Sampler]) -> None:
-    """Make `cls` available to campaigns and `cegis falsify --sampler NAME`."""
+    """Make `cls` available to campaigns, `cegis falsify --sampler NAME` and a scenario's
+    `falsify sampler NAME`."""
     if not (isinstance(cls, type) and issubclass(cls, Sampler)):
         raise TypeError(f"{cls!r} is not a Sampler subclass")
+    if not _NAME.fullmatch(name):
+        raise ValueError(
+            f"sampler name {name!r}: write letters, digits and _, words joined by - or ., "
+            "so that a scenario file can name it"
+        )
     SAMPLERS[name] = cls
 
 

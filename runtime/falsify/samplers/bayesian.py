@@ -29,7 +29,9 @@ class BayesianSampler(Sampler):
     linear within about s of the falsification threshold 0 and logarithmic beyond, so large
     safe values do not dominate the fit (the warp is monotone: it keeps every minimiser).
     Infinite robustness is clipped to the observed finite range first; categorical parameters
-    are one-hot features.
+    are one-hot features. A failed sample (NaN robustness) joins the fit at the worst warped
+    value seen: left out, it would leave the GP most uncertain, and so EI most attracted,
+    exactly where the episodes fail.
     `candidates` points are scored by the acquisition ("ei" with `xi`, or "lcb" with `kappa`):
     half uniform in the cube, half local steps from the five best points so far (each step
     moves a random subset of about 20 coordinates, at least one, by a normal step of one of
@@ -95,8 +97,10 @@ class BayesianSampler(Sampler):
 
     def _optimise(self, n: int, valid: np.ndarray) -> np.ndarray:
         encoding = self.encoding_
-        x = encoding.features(self.points_[valid])
-        y = self._targets(valid)
+        x = encoding.features(self.points_)
+        y = np.empty(len(self.values_))
+        y[valid] = self._targets(valid)
+        y[~valid] = y[valid].max()  # failed: as bad as the worst seen, never a lure
         seed = int(self.rng_.integers(2**31))
         if not hasattr(self, "gp_"):
             kernel = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(

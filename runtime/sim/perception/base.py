@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.builtins import CAMERA_OPTIONS
 from cegis.runtime.sim.camera import CameraSpec, Frame
 
 
@@ -61,8 +62,7 @@ class CameraModule(PerceptionModule):
 
     def __init__(self, options: Mapping[str, float] | None = None) -> None:
         super().__init__(options)
-        width = int(self.options.get("width", self.default_camera.width))
-        height = int(self.options.get("height", self.default_camera.height))
-        if not (16 <= width <= 1024 and 12 <= height <= 768):
-            raise CegisError(f"{type(self).__name__}: camera size {width}x{height} out of range")
-        self.camera = self.default_camera.resized(width, height)
+        size = {"width": self.default_camera.width, "height": self.default_camera.height}
+        size.update(self.options)
+        checked = {q.name: int(q.value(size, type(self).__name__)) for q in CAMERA_OPTIONS}
+        self.camera = self.default_camera.resized(checked["width"], checked["height"])

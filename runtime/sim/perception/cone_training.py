@@ -162,7 +162,11 @@ def train(
             "heading_rad": [-0.04, 0.04],
         },
         "final_loss": float(loss.detach()),
+        # The last bits of the weights depend on torch's build, its thread count (sums are split
+        # by thread) and the CPU's instruction set (kernels are chosen by it).
+        "torch": str(torch.__version__),
+        "threads": torch.get_num_threads(),
         "command": f"cegis train-perception cone_detector --seed {seed} --frames {frames} "
-        f"--epochs {epochs}",
+        f"--epochs {epochs} --threads {torch.get_num_threads()}",
     }
     return ConeModel(net, fit_distance(data), camera.height, 0.5, info)

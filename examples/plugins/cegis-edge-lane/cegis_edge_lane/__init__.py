@@ -6,7 +6,13 @@ Installing this package (pip install examples/plugins/cegis-edge-lane) adds the 
 .scn file: `perception edge_lane_camera -> d_hat`.
 """
 
+from cegis.runtime.builtins import CAMERA_OPTIONS
 from cegis.runtime.registry import PerceptionInfo, Plugin, Quantity
+
+# The one declaration of the option: lint checks scenarios against it, the detector reads it.
+LOOK_AHEAD = Quantity(
+    "look_ahead", "m", "distance of the row band used", default=6.0, low=2.0, high=40.0
+)
 
 PLUGIN = Plugin(
     perception=(
@@ -17,11 +23,7 @@ PLUGIN = Plugin(
             unit="m",
             estimates="lane_offset",
             worlds=("pybullet.straight_road",),
-            options=(
-                Quantity("width", "", "image width in pixels"),
-                Quantity("height", "", "image height in pixels"),
-                Quantity("look_ahead", "m", "distance of the row band used (default 6 m)"),
-            ),
+            options=(*CAMERA_OPTIONS, LOOK_AHEAD),
         ),
     )
 )

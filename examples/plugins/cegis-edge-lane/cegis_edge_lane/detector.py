@@ -8,6 +8,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from cegis.runtime.sim.perception.base import CameraModule, Sensors
+from cegis_edge_lane import LOOK_AHEAD
 
 
 class EdgeLaneCamera(CameraModule):
@@ -20,7 +21,7 @@ class EdgeLaneCamera(CameraModule):
 
     def __init__(self, options: Mapping[str, float] | None = None) -> None:
         super().__init__(options)
-        self.look_ahead = float(self.options.get("look_ahead", 6.0))
+        self.look_ahead = LOOK_AHEAD.value(self.options, "edge_lane_camera")
         self.last = 0.0
 
     def reset(self) -> None:
