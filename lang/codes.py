@@ -22,7 +22,7 @@ CODES: dict[str, str] = {
     "E211": "unknown property of a world, agent kind or perception module",
     "E212": "unknown distribution",
     "E213": "unknown agent kind",
-    "E214": "an agent kind the world cannot hold",
+    "E214": "an agent kind the world cannot hold (or not more than one, or not placed so)",
     "E217": "unknown perception module",
     "E218": "a perception module that does not work in this world",
     "E219": "E(...) used other than as the error term of a perception relation",

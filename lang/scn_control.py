@@ -44,7 +44,7 @@ class ControllerChecks(CheckerBase):
             self.poisoned.add(p.name.name)
             if low is None or high is None or symbol is None:
                 continue
-            if low > high or math.isinf(low) or math.isinf(high):
+            if low > high or math.isinf(high - low):
                 self.ctx.error(
                     p.span, "E401", f"the bounds of {p.name.name} must be finite with low <= high"
                 )

@@ -21,7 +21,7 @@ from cegis.lang.scn_values import first_refusal
 from cegis.lang.units import DIMENSIONLESS
 from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
-from cegis.runtime.registry import Quantity
+from cegis.runtime.registry import Quantity, placement_words
 
 DISTRIBUTIONS = ("Range", "Options", "Normal", "TruncatedNormal")
 
@@ -84,10 +84,10 @@ class WorldChecks(CheckerBase):
         numbers = [value(a) for a in args]
         if any(v is None for v in numbers):
             return None
-        if any(math.isinf(v) for v in numbers):  # type: ignore[arg-type]
+        low, high = (numbers[0], numbers[1]) if name == "Range" else (numbers[2], numbers[3])
+        if any(math.isinf(v) for v in numbers) or math.isinf(high - low):  # type: ignore[operator]
             self.ctx.error(node.span, "E401", "a parameter's range must be finite")
             return None
-        low, high = (numbers[0], numbers[1]) if name == "Range" else (numbers[2], numbers[3])
         if low > high:  # type: ignore[operator]
             self.ctx.error(
                 node.span,
@@ -199,8 +199,21 @@ class WorldChecks(CheckerBase):
                 f"world {self.world_info.name} has no agents of kind {kind.name}",
                 f"it has {', '.join(self.world_info.agent_kinds)}",
             )
+        if kind.single and any(a.kind == kind.name for a, _ in self.agents.values()):
+            self.ctx.error(
+                node.kind.span, "E214", f"a world holds at most one {kind.name}", "remove one"
+            )
         props = self._properties(node.properties, kind.properties, f"a {kind.name}")
         placement = None
+        if node.placement is not None and kind.placed is not None:
+            rel, ref = node.placement.relation, node.placement.reference.name
+            if (rel, ref) != kind.placed:
+                self.ctx.error(
+                    node.placement.span,
+                    "E214",
+                    f"a {kind.name} is placed {placement_words(*kind.placed)}, "
+                    f"not {placement_words(rel, ref)}",
+                )
         if node.placement is not None:
             ref = node.placement.reference
             if ref.name not in self.agents:

@@ -208,7 +208,7 @@ def _parse(
     while True:
         try:
             tree = lark.parse("\n".join(lines), start=start)
-            deep = _too_deep(tree, file)
+            deep = _too_deep(tree, file, lines)
             if deep is None:
                 return ParseResult(tree, diagnostics)
             diagnostic, first, last = deep
@@ -221,29 +221,44 @@ def _parse(
             return ParseResult(None, diagnostics)
 
 
-def _too_deep(tree: Tree, file: str) -> tuple[Diagnostic, int, int] | None:
+def _too_deep(tree: Tree, file: str, lines: list[str]) -> tuple[Diagnostic, int, int] | None:
     """E106 at the first statement whose syntax tree is deeper than MAX_DEPTH (the checker and
-    the runtime walk trees recursively), with the lines it spans; None when none is."""
+    the runtime walk trees recursively), pointing into it at the part that is too deep, with
+    the lines of the statement; None when none is."""
     statements = [c for c in tree.children if isinstance(c, Tree)] if tree.data == "start" else []
     for statement in statements or [tree]:
-        depth, stack = 0, [(statement, 1)]
-        while stack:
-            node, level = stack.pop()
-            depth = max(depth, level)
-            stack += [(c, level + 1) for c in node.children if isinstance(c, Tree)]
-        if depth > MAX_DEPTH:
-            meta = statement.meta
-            span = Span(file, meta.line, meta.column, meta.line, meta.column + 1)
-            diagnostic = Diagnostic.at(
-                span,
-                Severity.ERROR,
-                "E106",
-                f"this statement is nested {depth} levels deep; at most {MAX_DEPTH} can be "
-                "checked (each operator of a chain such as a + b + c counts one level)",
-                "split it, e.g. into named specs or several lines of the law",
-            )
-            return diagnostic, meta.line, meta.end_line
+        depths = _depths(statement)
+        if depths[id(statement)] <= MAX_DEPTH:
+            continue
+        inner = [c for c in statement.children if isinstance(c, Tree)]
+        deepest = max(inner, key=lambda c: depths[id(c)]) if inner else statement
+        meta = deepest.meta if not deepest.meta.empty else statement.meta
+        span = Span(file, meta.line, meta.column, meta.line, meta.column + 1)
+        diagnostic = Diagnostic.at(
+            span,
+            Severity.ERROR,
+            "E106",
+            f"this is nested {depths[id(statement)]} levels deep; at most {MAX_DEPTH} can be "
+            "checked (each operator of a chain such as a + b + c counts one level)",
+            "split it, e.g. into named specs or several lines of the law",
+        )
+        return diagnostic, *_statement(lines, statement.meta.line, statement.meta.line)
     return None
+
+
+def _depths(root: Tree) -> dict[int, int]:
+    """The depth of every subtree of `root` (a leaf tree is 1), by id, without recursion."""
+    depths: dict[int, int] = {}
+    stack: list[tuple[Tree, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        children = [c for c in node.children if isinstance(c, Tree)]
+        if done:
+            depths[id(node)] = 1 + max((depths[id(c)] for c in children), default=0)
+        else:
+            stack.append((node, True))
+            stack += [(c, False) for c in children]
+    return depths
 
 
 def _explain(

@@ -74,6 +74,8 @@ BLOCKADE = AgentKindInfo(
     ),
     observables=(Quantity("distance", "m", "from the ego's front bumper to the cone line"),),
     actuators=(),
+    single=True,
+    placed=("ahead", "ego"),
 )
 
 FOLLOWER = AgentKindInfo(
@@ -87,6 +89,8 @@ FOLLOWER = AgentKindInfo(
         Quantity("speed", "m/s"),
     ),
     actuators=(),
+    single=True,
+    placed=("behind", "ego"),
 )
 
 STRAIGHT_ROAD = WorldInfo(

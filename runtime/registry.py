@@ -103,6 +103,13 @@ class AgentKindInfo:
     properties: tuple[Quantity, ...]
     observables: tuple[Quantity, ...]
     actuators: tuple[Quantity, ...]
+    single: bool = False  # a world holds at most one agent of this kind
+    placed: tuple[str, str] | None = None  # the placement it takes, if any: ("ahead", "ego")
+
+
+def placement_words(relation: str, reference: str) -> str:
+    """How a .scn file writes a placement: `ahead of ego`, `behind ego`."""
+    return f"ahead of {reference}" if relation == "ahead" else f"{relation} {reference}"
 
 
 @dataclass(frozen=True)

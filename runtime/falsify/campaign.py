@@ -30,6 +30,7 @@ from cegis.runtime.scenario import Value
 from cegis.runtime.settings import SEED, check_fields
 
 _POLL = 0.2  # s between checks for finished or overdue samples
+MAX_TIMEOUT = 7 * 24 * 3600.0  # s: the alarm timer of a worker takes no more
 _FLAGS = {"budget": "--budget", "seed": "--seed", "batch": "the batch size"}
 
 
@@ -49,8 +50,11 @@ class CampaignConfig:
     def __post_init__(self) -> None:
         sampler_class(self.sampler)
         check_fields(self, lambda name: _FLAGS.get(name, name))
-        if self.timeout is not None and not (0 < self.timeout < math.inf):
-            raise CegisError(f"--timeout must be a positive number of seconds, not {self.timeout}")
+        if self.timeout is not None and not (0 < self.timeout <= MAX_TIMEOUT):
+            raise CegisError(
+                f"--timeout must be a positive number of seconds, at most {MAX_TIMEOUT:g} "
+                f"(a week), not {self.timeout}"
+            )
 
     def identity(self, problem: Problem) -> dict[str, Any]:
         record = asdict(self)

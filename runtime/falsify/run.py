@@ -13,13 +13,14 @@ from typing import Any
 from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.analysis import explain, violation_rate, write_csv
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig, CampaignResult
-from cegis.runtime.falsify.executors import open_engine
+from cegis.runtime.falsify.executors import default_workers, open_engine
 from cegis.runtime.falsify.problems import ScenarioProblem
 from cegis.runtime.falsify.progress import progress_for
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.scenario import Scenario
 
 UNITS_NOTE = "parameter and controller values are in the units declared in the scenario"
+MAX_WORKERS_PER_CORE = 4  # more only contend for the cores, and each costs memory
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,12 @@ class Execution:
     def __post_init__(self) -> None:
         if self.workers is not None and self.workers < 1:
             raise CegisError(f"--workers must be at least 1, got {self.workers}")
+        most = MAX_WORKERS_PER_CORE * default_workers()
+        if self.executor == "local" and self.workers is not None and self.workers > most:
+            raise CegisError(
+                f"--workers: at most {most} local workers ({MAX_WORKERS_PER_CORE} per core; each "
+                f"holds a simulator of about 100 MB), not {self.workers}"
+            )
 
 
 def falsify(

@@ -7,8 +7,8 @@ import math
 from collections.abc import Mapping, Sequence
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.builtins import BLOCKADE, CAR, CONE_BLOCKADE, STRAIGHT_ROAD
-from cegis.runtime.registry import AgentKindInfo, Quantity, WorldInfo
+from cegis.runtime.builtins import BLOCKADE, CAR, CONE_BLOCKADE, FOLLOWER, STRAIGHT_ROAD
+from cegis.runtime.registry import AgentKindInfo, Quantity, WorldInfo, placement_words
 from cegis.runtime.scenario import Value
 from cegis.runtime.sim import props
 from cegis.runtime.sim.camera import CameraSpec, Frame, render
@@ -158,7 +158,7 @@ class ConeBlockade(StraightRoad):
         super().__init__(cid, properties, agents)
         ego = self.start_poses[self.ego_name]
         self.blockade = agent_of_kind(agents, "Blockade")
-        distance = _placed(self.blockade, "ahead", self.ego_name, 50.0)
+        distance = _placed(self.blockade, BLOCKADE, 50.0)
         self.cone_x = ego.x + WHEELBASE + FRONT_OVERHANG + distance
         self._add_cones(cid)
         blockade = self.blockade.properties if self.blockade else {}
@@ -169,7 +169,7 @@ class ConeBlockade(StraightRoad):
         self.follower_name: str | None = None
         follower = agent_of_kind(agents, "Follower")
         if follower is not None:
-            gap = _placed(follower, "behind", self.ego_name, 10.0)
+            gap = _placed(follower, FOLLOWER, 10.0)
             x = ego.x - REAR_OVERHANG - gap - FRONT_OVERHANG - WHEELBASE
             setup = AgentSetup(
                 follower.name, "Car", {"lane": self.lanes[self.ego_name], **follower.properties}
@@ -234,14 +234,15 @@ class ConeBlockade(StraightRoad):
 _TRAFFIC_RGB = ((0.15, 0.25, 0.7), (0.85, 0.85, 0.85), (0.3, 0.3, 0.32))
 
 
-def _placed(agent: AgentSetup | None, relation: str, reference: str, default: float) -> float:
-    """The distance of `agent`'s placement (`relation` of `reference`), or `default`."""
+def _placed(agent: AgentSetup | None, kind: AgentKindInfo, default: float) -> float:
+    """The distance of `agent`'s placement (as its kind declares it), or `default`."""
     if agent is None or agent.placement is None:
         return default
     rel, ref, distance = agent.placement
-    if rel != relation or ref != reference:
+    if kind.placed is not None and (rel, ref) != kind.placed:
         raise CegisError(
-            f"{agent.name} must be placed {relation} of {reference}, not {rel} of {ref}"
+            f"{agent.name} must be placed {placement_words(*kind.placed)}, "
+            f"not {placement_words(rel, ref)}"
         )
     return distance
 

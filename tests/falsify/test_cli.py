@@ -138,3 +138,114 @@ def test_cli_campaign_killed_with_sigkill_resumes_to_the_uninterrupted_result(sc
     reference = json.loads((fresh / "falsification.json").read_text())
     for key in ("simulations", "counterexamples", "min_robustness", "counterexample_samples"):
         assert summary[key] == reference[key]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--seed", "-1"], "argument --seed: a seed must be at least 0, not -1"),
+        (["--seed", "1.5"], "argument --seed: '1.5' is not a whole number"),
+        (["--camera", "100000x100000"], "--camera: width must be a whole number in [16, 1024]"),
+        (["--timeout", "nan"], "--timeout must be a positive number of seconds"),
+        (["--timeout", "inf"], "--timeout must be a positive number of seconds"),
+        (["--timeout", "1e12"], "at most 604800 (a week)"),
+        (["--workers", "1000"], "--workers: at most"),
+        (["--executor", "dask", "--scheduler", "bogus"], "--executor dask: cannot reach 'bogus'"),
+    ],
+)
+def test_a_failed_start_is_one_line_exit_2_and_leaves_no_run_folder(
+    scenario, tmp_path, capsys, args, message
+):
+    out = tmp_path / "runs" / "first"
+    assert falsify(scenario, out, *args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+    assert not (tmp_path / "runs").exists()  # nothing that would refuse the next run
+
+
+def test_after_a_failed_start_the_same_folder_takes_the_campaign(scenario, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert falsify(scenario, out, "--executor", "dask", "--scheduler", "bogus") == 2
+    assert falsify(scenario, out, "--budget", "2") in (0, 1)
+    assert json.loads((out / "falsification.json").read_text())["simulations"] == 2
+
+
+def test_an_out_folder_that_is_a_file_is_exit_2(scenario, tmp_path, capsys):
+    (tmp_path / "taken").write_text("")
+    assert falsify(scenario, tmp_path / "taken") == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_a_campaign_whose_every_simulation_failed_is_no_verdict_exit_3(scenario, tmp_path, capsys):
+    # alpha reads log of a negative number: every trace is NaN, every episode an error
+    text = scenario.read_text().replace(
+        "d     = ego.lane_offset", "d     = ego.lane_offset + log(ego.speed / (1 m/s) - 100) * 1 m"
+    )
+    broken = tmp_path / "broken.scn"
+    broken.write_text(text)
+    out = tmp_path / "run"
+    assert falsify(broken, out, "--budget", "2", "--workers", "1") == 3
+    printed = capsys.readouterr().out
+    assert "no verdict: every simulation failed" in printed and "None" not in printed
+    summary = json.loads((out / "falsification.json").read_text())
+    assert summary["verdict"] == "no verdict" and summary["errors"] == 2
+    rows = list(csv.DictReader((out / "samples.csv").read_text().splitlines()))
+    assert all("signal 'd' is NaN" in row["error"] for row in rows)
+
+
+def _children(pid):
+    """The pids whose parent is `pid` (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                found.append(int(entry.name))
+    return found
+
+
+def _alive(pid):
+    """Running (not gone, not a zombie waiting for a reaper)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+def test_kill_9_of_a_local_campaign_takes_its_workers_and_resource_tracker_with_it(
+    scenario, tmp_path
+):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = ["--budget", "60", "--workers", "2", "--camera", "32x24", "--sampler", "random"]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "cegis", "falsify", str(scenario), "--out", str(tmp_path / "r")]
+        + args,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        kids = []
+        while time.monotonic() < deadline and len(kids) < 3:  # 2 workers, 1 resource tracker
+            time.sleep(0.1)
+            kids = _children(child.pid)
+        assert len(kids) >= 3, kids
+        os.kill(child.pid, signal.SIGKILL)  # the command only, as a user's kill -9 would
+        child.wait()
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and any(_alive(k) for k in kids):
+            time.sleep(0.1)
+        assert [k for k in kids if _alive(k)] == []
+    finally:
+        os.killpg(child.pid, signal.SIGKILL)  # whatever survived a failing test

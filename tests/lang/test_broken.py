@@ -297,7 +297,7 @@ def test_warning(case):
 def test_absurdly_deep_nesting_is_a_diagnostic_at_its_statement_not_a_crash():
     text = "signal x : m\nspec a = x" + " + x" * 3000 + " > 0\nspec b = x > 0 m\n"
     (d,) = analyze(text, "/w/t.mtl").diagnostics
-    assert (d.code, d.line, d.column) == ("E106", 2, 1)
+    assert (d.code, d.line, d.column) == ("E106", 2, 10)
     assert "3003 levels" in d.message and "nested too deeply" not in d.message
 
 

@@ -300,6 +300,26 @@ async def test_an_imported_file_that_is_not_utf8_is_reported_at_the_import(clien
     assert [(d.range.start.line, d.code) for d in found if d.code == "E207"] == [(1, "E207")]
 
 
+async def test_an_import_of_a_pipe_or_a_device_is_an_error_at_once_not_a_hang(client, tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "pipe.mtl")
+    (tmp_path / "zero.mtl").symlink_to("/dev/zero")
+    text = 'scenario s\nimport "pipe.mtl"\nimport "zero.mtl"\n'
+    found = await asyncio.wait_for(open_document(client, tmp_path / "s.scn", text), 30)
+    imports = [(d.range.start.line, d.code) for d in errors(found) if d.code == "E207"]
+    assert imports == [(1, "E207"), (2, "E207")]
+    assert all("not a regular file" in d.message for d in errors(found) if d.code == "E207")
+
+
+async def test_a_value_a_run_would_refuse_is_shown_where_it_is_typed(client, tmp_path):
+    text = (ROOT / "scenarios" / "lane.scn").read_text()
+    text = text.replace('"../specs/lane.mtl"', f'"{ROOT / "specs" / "lane.mtl"}"')
+    text = text.replace("with lanes 3", "with lanes 0")
+    [diagnostic] = errors(await open_document(client, tmp_path / "lanes.scn", text))
+    assert diagnostic.code == "E406" and diagnostic.range.start == where(text, "lanes 0", 0, 6)
+
+
 async def test_requests_about_unknown_documents_get_empty_answers(client, tmp_path):
     unknown = types.TextDocumentIdentifier(uri=(tmp_path / "never-opened.scn").as_uri())
     at = types.Position(line=0, character=0)

@@ -90,3 +90,12 @@ def test_missing_files_are_errors_not_tracebacks(tmp_path, capsys):
     assert main(["monitor", LANE, str(tmp_path / "none.csv")]) == 2
     assert "cannot read" in capsys.readouterr().err
     assert main(["monitor", str(tmp_path / "none.mtl"), lane_csv(tmp_path, **SETTLING)]) == 2
+
+
+def test_a_bound_of_1e308_seconds_is_monitored_not_an_overflow(tmp_path, capsys):
+    specs = tmp_path / "big.mtl"
+    specs.write_text("signal d : m\nspec a = always[0, 1e308 s] (abs(d) <= 1 m)\n")
+    trace = tmp_path / "t.csv"
+    trace.write_text("time,d\n0,0.1\n0.05,1.5\n")
+    assert main(["monitor", str(specs), str(trace)]) == 1
+    assert "-0.5" in capsys.readouterr().out

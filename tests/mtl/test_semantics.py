@@ -151,3 +151,26 @@ def test_formula_text_is_parsed_in_the_mtl_syntax():
     assert text.tolist() == robustness(Always(P, Interval(0, 0.2)), x, dt=0.1).tolist()
     with pytest.raises(CegisError, match="never closed"):
         robustness("always[0, 2](x >= ", x)
+
+
+@pytest.mark.parametrize(
+    ("formula", "dt", "expected"),
+    [
+        ("always[0, 1e308 s] (d <= 1)", 0.05, [-0.2, -0.2, -0.2]),  # the rest of the trace
+        ("eventually[0, 1e308 s] (d <= 0.5)", 1e-300, [0.4, 0.0, -0.7]),
+        ("always[1e300 s, 1e308 s] (d <= 1)", 0.05, [math.inf] * 3),  # beyond any trace
+        ("once[0, 1e308 s] (d >= 1)", 0.05, [-0.9, -0.5, 0.2]),
+        ("(d <= 1) until[0, 1e308 s] (d > 1)", 0.05, [0.2, 0.2, 0.2]),
+    ],
+)
+def test_bounds_far_beyond_any_trace_mean_its_end_and_never_overflow(formula, dt, expected):
+    from cegis.lang import parse_formula
+    from cegis.runtime.mtl import torch_monitor
+
+    d = np.array([0.1, 0.5, 1.2])
+    parsed = parse_formula(formula)
+    np.testing.assert_allclose(robustness(parsed, {"d": d}, dt), expected)
+    import torch
+
+    smooth = torch_monitor.robustness(parsed, {"d": torch.tensor(d[None])}, dt)
+    np.testing.assert_allclose(smooth.numpy()[0], expected)

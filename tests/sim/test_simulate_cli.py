@@ -118,3 +118,60 @@ def test_identify_reports_each_state_and_checks_declared_bounds(tmp_path, capsys
     record = json.loads(capsys.readouterr().out)
     assert record["region"] == "everywhere" and record["excluded_transitions"] == 0
     assert record["states"]["theta"]["declared_disturbance"] is None
+
+
+def test_an_episode_that_ends_in_an_error_is_no_verdict_exit_3(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    text = path.read_text().replace(
+        "d     = ego.lane_offset", "d     = ego.lane_offset + log(ego.speed / (1 m/s) - 100) * 1 m"
+    )
+    path.write_text(text)
+    assert main(["simulate", str(path)]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["cegis simulate: no verdict: signal 'd' is NaN at index 0"]
+
+
+def test_params_are_given_as_a_list_too(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    assert main(["simulate", str(path), "--param", "theta0=0.1,d0=0.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["params"]["d0"] == 0.2
+
+
+def test_a_gif_names_a_file_and_is_a_gif_whatever_its_name(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    assert main(["simulate", str(path), "--gif", str(tmp_path)]) == 2
+    assert "is a folder; name a file in it" in capsys.readouterr().err
+    out = tmp_path / "view.png"
+    assert main(["simulate", str(path), "--gif", str(out)]) == 0
+    assert out.read_bytes()[:6] == b"GIF89a"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["identify", "{scn}", "--seed", "-1"], "argument --seed: a seed must be at least 0"),
+        (["train-perception", "lane_camera", "--seed", "-1", "--out", "x.json"], "at least 0"),
+        (["train-perception", "lane_camera"], "one of the arguments --out --replace-shipped"),
+        (["train-perception", "cone_detector", "--out", "{tmp}"], "is a folder"),
+        (["train-perception", "cone_detector", "--frames", "1000000", "--out", "x.pt"], "--frames"),
+        (["train-perception", "cone_detector", "--threads", "0", "--out", "x.pt"], "--threads"),
+    ],
+)
+def test_seeds_and_outputs_of_identify_and_training_are_checked_first(
+    tmp_path, capsys, args, message
+):
+    path = _short_lane(tmp_path)
+    args = [a.format(scn=path, tmp=tmp_path) for a in args]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_identify_with_no_transition_to_judge_is_no_verdict_exit_3(tmp_path, capsys):
+    path = _short_lane(tmp_path)
+    path.write_text(
+        path.read_text().replace("d     = ego.lane_offset", "d     = ego.lane_offset + 5 m")
+    )
+    assert main(["identify", str(path), "--episodes", "1", "--json"]) == 3
+    err = capsys.readouterr().err
+    assert "no verdict: no transition counted in safe set of phi_M" in err
