@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from importlib import resources
 from pathlib import Path
 
 from cegis.commands.values import seed
@@ -49,9 +50,9 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.threads <= MAX_THREADS:
         raise CegisError(f"--threads must be from 1 to {MAX_THREADS}, not {args.threads}")
     if args.replace_shipped:
-        weights = Path(__file__).resolve().parents[2] / "runtime" / "sim" / "weights"
         name = "cone_detector.pt" if args.module == "cone_detector" else "lane_camera.json"
-        out = output_file(weights / name, "--replace-shipped")
+        shipped = resources.files("cegis.runtime.sim").joinpath("weights", name)
+        out = output_file(Path(str(shipped)), "--replace-shipped")
     else:
         out = output_file(args.out, "--out")
     if args.module == "cone_detector":
