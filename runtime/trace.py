@@ -60,7 +60,9 @@ class Trace:
         return merged
 
     def to_json(self) -> dict:
-        """A JSON-ready dict; non-finite values become null (JSON has no infinity)."""
+        """A JSON-ready dict (strict JSON: no bare Infinity or NaN). A non-finite sample is
+        written as the string "inf", "-inf" or "nan", so `from_json` gives back every value
+        exactly."""
         return {
             "dt": self.dt,
             "params": dict(self.params),
@@ -80,7 +82,9 @@ class Trace:
 
     @classmethod
     def from_json(cls, record: Mapping) -> Trace:
-        """Inverse of `to_json`; a null perception value reads back as +inf (no detection)."""
+        """Inverse of `to_json`, exact for every float. A null (what earlier versions wrote for
+        any non-finite value) reads back as +inf in perception values (no detection) and NaN
+        elsewhere."""
         return cls(
             dt=float(record["dt"]),
             params=dict(record.get("params", {})),
@@ -97,9 +101,19 @@ class Trace:
         )
 
 
-def _json_list(values: np.ndarray) -> list[float | None]:
-    return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float)]
+#: How a non-finite sample is spelt in a trace's JSON (JSON numbers cannot be infinite or NaN).
+_NON_FINITE = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
 
 
-def _array(values: list[float | None], missing: float = math.nan) -> np.ndarray:
-    return np.array([missing if v is None else v for v in values], dtype=float)
+def _json_list(values: np.ndarray) -> list[float | str]:
+    return [
+        float(v) if math.isfinite(v) else ("nan" if math.isnan(v) else "inf" if v > 0 else "-inf")
+        for v in np.asarray(values, dtype=float)
+    ]
+
+
+def _array(values: list[float | str | None], missing: float = math.nan) -> np.ndarray:
+    return np.array(
+        [missing if v is None else _NON_FINITE[v] if isinstance(v, str) else v for v in values],
+        dtype=float,
+    )
