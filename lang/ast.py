@@ -360,7 +360,8 @@ class SurrogateDecl:
 
 @dataclass(frozen=True)
 class Setting:
-    """`key value` in a falsify/synthesize statement; value is a number, name, string or bool."""
+    """`key value` in a falsify/synthesize/learn statement; value is a number, name, string or
+    bool."""
 
     span: Span
     key: Ident
@@ -372,7 +373,7 @@ class Setting:
 @dataclass(frozen=True)
 class SettingsDecl:
     span: Span
-    kind: str  # "falsify" or "synthesize"
+    kind: str  # "falsify", "synthesize" or "learn"
     settings: tuple[Setting, ...]
 
 

@@ -344,5 +344,8 @@ class _Builder(Transformer):
     def synthesize_decl(self, meta, children):
         return ast.SettingsDecl(self.stmt(meta, children), "synthesize", tuple(children))
 
+    def learn_decl(self, meta, children):
+        return ast.SettingsDecl(self.stmt(meta, children), "learn", tuple(children))
+
     def _head(self, meta: Any, keyword: str) -> Span:
         return Span(self.file, meta.line, meta.column, meta.line, meta.column + len(keyword))

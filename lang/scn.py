@@ -16,7 +16,7 @@ from typing import Any
 from cegis.lang import ast
 from cegis.lang.scn_base import ImportLoader, keyword, top
 from cegis.lang.scn_control import ControllerChecks
-from cegis.lang.scn_settings import settings
+from cegis.lang.scn_settings import SETTINGS, settings
 from cegis.lang.scn_surrogate import SurrogateChecks
 from cegis.lang.scn_world import DISTRIBUTIONS, WorldChecks
 from cegis.runtime import scenario as sc
@@ -94,8 +94,9 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             self._observe(node)
         surrogate = self._surrogate(first.get(ast.SurrogateDecl))
         phi_s = self._require_all(of(ast.RequireDecl), step, horizon)
-        falsify = settings(self.ctx, of(ast.SettingsDecl), "falsify", sc.FalsifySettings)
-        synthesize = settings(self.ctx, of(ast.SettingsDecl), "synthesize", sc.SynthesizeSettings)
+        falsify, synthesize, learn = (
+            settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
+        )
 
         missing = [
             (ast.ScenarioDecl, "scenario NAME"),
@@ -148,4 +149,5 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             signal_units={n: u for n, (u, _, _) in self.signals.items()},
             falsify=falsify,
             synthesize=synthesize,
+            learn=learn,
         )

@@ -1,5 +1,6 @@
-"""The `falsify` and `synthesize` statements: keys are the fields of the runtime's settings
-dataclasses (an unknown key is an error at its position, with a did-you-mean hint)."""
+"""The `falsify`, `synthesize` and `learn` statements: keys are the fields of the runtime's
+settings dataclasses (an unknown key is an error at its position, with a did-you-mean hint).
+A field's metadata may limit its values: `choices` (a tuple of names), `min` and `max`."""
 
 from __future__ import annotations
 
@@ -8,6 +9,14 @@ from typing import Any
 
 from cegis.lang import ast
 from cegis.lang.context import Context, suggest
+from cegis.runtime import scenario as sc
+
+#: statement keyword -> the settings dataclass whose fields are its keys
+SETTINGS: dict[str, type] = {
+    "falsify": sc.FalsifySettings,
+    "synthesize": sc.SynthesizeSettings,
+    "learn": sc.LearnSettings,
+}
 
 
 def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) -> Any:
@@ -30,7 +39,7 @@ def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) 
                 ctx.error(setting.key.span, "E202", f"setting {key!r} is given twice")
                 continue
             value = _setting_value(ctx, setting, type(fields[key].default))
-            if value is not None:
+            if value is not None and _allowed(ctx, setting, fields[key].metadata, value):
                 values[key] = value
     return cls(**values)
 
@@ -56,3 +65,25 @@ def _setting_value(ctx: Context, setting: ast.Setting, want: type) -> Any:
             return None
         return int(value)
     return float(value)
+
+
+def _allowed(ctx: Context, setting: ast.Setting, limits: Any, value: Any) -> bool:
+    """Whether `value` meets the field's metadata; if not, an E406 error at the value."""
+    key = setting.key.name
+    choices = limits.get("choices")
+    if choices is not None and value not in choices:
+        ctx.error(
+            setting.value_span,
+            "E406",
+            f"{key} takes one of {', '.join(choices)}, not {value!r}",
+            suggest(value, choices, f"{key} choices"),
+        )
+        return False
+    low, high = limits.get("min"), limits.get("max")
+    if low is not None and value < low:
+        ctx.error(setting.value_span, "E406", f"{key} must be at least {low:g}, not {value:g}")
+        return False
+    if high is not None and value > high:
+        ctx.error(setting.value_span, "E406", f"{key} must be at most {high:g}, not {value:g}")
+        return False
+    return True

@@ -303,6 +303,7 @@ _FORMS = {
     "require": "require SPEC, ...: names of specs from an imported .mtl file",
     "falsify": "falsify KEY VALUE, KEY VALUE, ...",
     "synthesize": "synthesize KEY VALUE, KEY VALUE, ...",
+    "learn": "learn KEY VALUE, KEY VALUE, ...",
     "world": "world NAME with PROPERTY VALUE, with ...",
     "perception": "perception MODULE -> OUTPUT",
     "terminate": "terminate after TIME",
@@ -340,7 +341,7 @@ _FOUND = {
 # Words that start a top-level statement: such a line ends any bracket left open above it.
 _STATEMENT_WORDS = re.compile(
     r"(signal|spec|scenario|import|world|step|terminate|param|perception|controller|observe"
-    r"|surrogate|require|falsify|synthesize)\b"
+    r"|surrogate|require|falsify|synthesize|learn)\b"
 )
 
 

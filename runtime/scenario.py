@@ -266,6 +266,27 @@ class SynthesizeSettings:
 
 
 @dataclass(frozen=True)
+class LearnSettings:
+    """How the perception error model E is learned from counterexamples (`learn` line).
+
+    The clusters of each output are found by `method` in the standardised X_M x Y_i space:
+    `clusters` fixes their number; 0 chooses the smallest number up to `max_clusters` whose every
+    cluster has a mean band width (over its own points) of at most `bound` (SI, the output's
+    unit). Points where nothing was detected (+inf) form miss regions: single-linkage groups whose
+    members lie within `miss_gap` (standardised X_M units) of one another. `region` "safe" keeps
+    each trace up to its first exit from phi_M's safe set, "all" every step.
+    """
+
+    method: str = field(default="kmeans", metadata={"choices": ("kmeans", "gmm")})
+    clusters: int = field(default=0, metadata={"min": 0, "max": 50})
+    max_clusters: int = field(default=8, metadata={"min": 1, "max": 50})
+    bound: float = field(default=1.0, metadata={"min": 0.0})
+    miss_gap: float = field(default=0.5, metadata={"min": 0.0})
+    region: str = field(default="safe", metadata={"choices": ("safe", "all")})
+    seed: int = field(default=0, metadata={"min": 0})
+
+
+@dataclass(frozen=True)
 class Scenario:
     """Everything a campaign or a synthesis problem needs, checked and in SI units."""
 
@@ -284,6 +305,7 @@ class Scenario:
     signal_units: Mapping[str, str]  # declared unit of every signal of the imported .mtl files
     falsify: FalsifySettings = FalsifySettings()
     synthesize: SynthesizeSettings = SynthesizeSettings()
+    learn: LearnSettings = LearnSettings()
 
     @property
     def steps(self) -> int:

@@ -234,6 +234,7 @@ _PERCEPTION = re.compile(r"^\s*perception\s+\w*$")
 _REQUIRE = re.compile(r"^\s*require\b[\w\s,]*$")
 _ATTRIBUTE = re.compile(r"\b(\w+)\.\w*$")
 _AGENT_KIND = re.compile(r"\bnew\s+(\w+)")
+_SETTING_LINE = re.compile(r"^\s*(falsify|synthesize|learn)\s(.*)$")
 _AFTER_QUANTITY = re.compile(r"((?<![\w.])\d+\.?\d*(?:[eE][-+]?\d+)?|[)\]])[ \t]*[A-Za-z_]*$")
 
 
@@ -248,7 +249,8 @@ def completion(
     """What can be typed at the end of `line_text` (the line up to the cursor).
 
     After `world`, `new` and `perception`: the registry's names; after `require`: the specs in
-    scope; after `<name>.`: that agent's (or world object's) observables; in a comment: nothing;
+    scope; on a `falsify`/`synthesize`/`learn` line: its setting keys (and a key's choices after
+    it); after `<name>.`: that agent's (or world object's) observables; in a comment: nothing;
     elsewhere the keywords, the names in scope and the expression functions, led by the `units`
     (name -> meaning) right after a number or a closing bracket.
     """
@@ -260,6 +262,9 @@ def completion(
         return _items(names.agent_kinds, types.CompletionItemKind.Class)
     if _PERCEPTION.search(line_text):
         return _items(names.perception, types.CompletionItemKind.Module)
+    setting_line = _SETTING_LINE.match(line_text)
+    if setting_line:
+        return _setting_items(setting_line.group(1), setting_line.group(2))
     scope = _unique(analysis.scope)
     if _REQUIRE.search(line_text):
         return [_symbol_item(s) for s in scope if s.kind == "spec"]
@@ -284,6 +289,35 @@ def completion(
             taken.add(word)
             items.append(types.CompletionItem(label=word, kind=types.CompletionItemKind.Keyword))
     return items
+
+
+def _setting_items(kind: str, rest: str) -> list[types.CompletionItem]:
+    """The keys of a settings statement not yet given, or the choices of the key just typed."""
+    from dataclasses import fields
+
+    from cegis.lang.scn_settings import SETTINGS
+
+    keys = {f.name: f for f in fields(SETTINGS[kind])}
+    *done, current = rest.split(",")
+    words = current.split()
+    typing_key = not words or (len(words) == 1 and not current.endswith((" ", "\t")))
+    if typing_key:
+        given = {part.split()[0] for part in done if part.split()}
+        return [
+            types.CompletionItem(
+                label=name,
+                kind=types.CompletionItemKind.Property,
+                detail=f"{kind} setting (default {f.default})",
+            )
+            for name, f in keys.items()
+            if name not in given
+        ]
+    if words[0] in keys and len(words) <= 2 - current.endswith((" ", "\t")):
+        choices = keys[words[0]].metadata.get("choices", ())
+        return [
+            types.CompletionItem(label=c, kind=types.CompletionItemKind.EnumMember) for c in choices
+        ]
+    return []
 
 
 def _unique(symbols: Iterable[Symbol]) -> list[Symbol]:

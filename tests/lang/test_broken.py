@@ -144,6 +144,9 @@ BROKEN = [
     ("scn-unknown-spec", "scn", SCN[: -len("ok\n")] + "okay\n", "E220", 25, 9),
     ("scn-unknown-setting", "scn", SCN + "falsify budgett 10\n", "E222", 26, 9),
     ("scn-setting-type", "scn", SCN + "synthesize restarts 2.5\n", "E405", 26, 21),
+    ("scn-unknown-learn-setting", "scn", SCN + "learn clusterz 3\n", "E222", 26, 7),
+    ("scn-learn-choice", "scn", SCN + "learn method kmean\n", "E406", 26, 14),
+    ("scn-learn-range", "scn", SCN + "learn seed 1, max_clusters 0\n", "E406", 26, 28),
     ("scn-missing-import", "scn", SCN.replace("m.mtl", "gone.mtl"), "E207", 2, 8),
     (
         "scn-duplicate-param",

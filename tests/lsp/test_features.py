@@ -146,6 +146,16 @@ def test_completion_of_an_agents_observables_and_world_objects():
     assert features.completion(ANALYSIS, "x = nothing.", (), NAMES) == []
 
 
+def test_completion_on_a_settings_line_offers_its_keys_and_choices():
+    keys = labels(features.completion(ANALYSIS, "learn ", ("param",), NAMES))
+    assert {"method", "clusters", "max_clusters", "bound", "seed"} <= keys and "param" not in keys
+    later = labels(features.completion(ANALYSIS, "learn method gmm, cl", (), NAMES))
+    assert "clusters" in later and "method" not in later
+    assert labels(features.completion(ANALYSIS, "learn method ", (), NAMES)) == {"kmeans", "gmm"}
+    assert labels(features.completion(ANALYSIS, "learn bound ", (), NAMES)) == set()
+    assert "budget" in labels(features.completion(ANALYSIS, "falsify ", (), NAMES))
+
+
 def test_no_completion_in_a_comment():
     assert features.completion(ANALYSIS, "param x = 1  # d", ("param",), NAMES) == []
 
