@@ -273,15 +273,18 @@ class LearnSettings:
     `clusters` fixes their number; 0 chooses the smallest number up to `max_clusters` whose every
     cluster has a mean band width (over its own points) of at most `bound` (SI, the output's
     unit). Points where nothing was detected (+inf) form miss regions: single-linkage groups whose
-    members lie within `miss_gap` (standardised X_M units) of one another. `region` "safe" keeps
-    each trace up to its first exit from phi_M's safe set, "all" every step.
+    members lie within `miss_gap` (standardised X_M units) of one another. Boxes and bands are
+    widened by `margin` times their leave-one-out margins (0: the paper's smallest box and
+    tightest band). `region` "safe" keeps each trace up to its first exit from phi_M's safe set,
+    "all" every step.
     """
 
-    method: str = field(default="kmeans", metadata={"choices": ("kmeans", "gmm")})
+    method: str = field(default="gmm", metadata={"choices": ("kmeans", "gmm")})
     clusters: int = field(default=0, metadata={"min": 0, "max": 50})
     max_clusters: int = field(default=8, metadata={"min": 1, "max": 50})
     bound: float = field(default=1.0, metadata={"min": 0.0})
     miss_gap: float = field(default=0.5, metadata={"min": 0.0})
+    margin: float = field(default=2.0, metadata={"min": 0.0, "max": 100.0})
     region: str = field(default="safe", metadata={"choices": ("safe", "all")})
     seed: int = field(default=0, metadata={"min": 0})
 

@@ -114,6 +114,18 @@ class Bands:
 
 
 @dataclass(frozen=True)
+class Intervals:
+    """E(x) at a batch of states as a union of intervals: E(x) is the union of [low, up] over
+    the columns where `active` holds, plus +inf where `may_miss` holds. The last column is
+    [0, 0], active exactly where no cluster and no miss region holds x (E = {0})."""
+
+    low: Any  # [..., J + 1]
+    up: Any  # [..., J + 1]
+    active: Any  # [..., J + 1] bool
+    may_miss: Any  # [...] bool
+
+
+@dataclass(frozen=True)
 class OutputModel:
     """E_i for one perception output: its inputs (surrogate states), clusters and miss regions."""
 
@@ -146,6 +158,18 @@ class OutputModel:
         else:
             miss = _zeros(x, (*shape, 0)) > 0
         return Bands(low, up, active, miss)
+
+    def intervals(self, x: Any) -> Intervals:
+        """E(x) at the states `x` [..., k] (numpy or torch) as one union of intervals, the
+        exact case {0} included as a last [0, 0] column (see `Intervals`)."""
+        b = self.bands(x)
+        zero = _zeros(x, (*tuple(x.shape[:-1]), 1))
+        return Intervals(
+            _concat([b.low, zero], x),
+            _concat([b.up, zero], x),
+            _concat([b.active, b.exact[..., None]], x),
+            b.may_miss,
+        )
 
     def contains(self, x: Any, error: Any) -> Any:
         """Whether each error e (y - nominal, +inf for no detection) lies in E(x): bool [...]."""
@@ -293,6 +317,14 @@ def _stack(parts: list[Any], x: Any) -> Any:
 
         return torch.stack(parts, dim=-1)
     return np.stack(parts, axis=-1)
+
+
+def _concat(parts: list[Any], x: Any) -> Any:
+    if _is_torch(x):
+        import torch
+
+        return torch.cat(parts, dim=-1)
+    return np.concatenate(parts, axis=-1)
 
 
 def _zeros(x: Any, shape: tuple[int, ...]) -> Any:

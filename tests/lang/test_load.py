@@ -78,7 +78,7 @@ def test_lane_surrogate(lane):
     assert lane.signal_units == {"d": "m", "theta": "rad"}
     assert lane.falsify.budget == 200 and lane.falsify.sampler == "bayesian"
     assert lane.synthesize.restarts == 8
-    assert (lane.learn.method, lane.learn.clusters, lane.learn.bound) == ("kmeans", 0, 0.5)
+    assert (lane.learn.method, lane.learn.clusters, lane.learn.bound) == ("gmm", 0, 0.5)
 
 
 def test_braking_scenario(braking):

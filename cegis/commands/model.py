@@ -1,0 +1,235 @@
+"""`cegis model fit|show|plot`: learn the perception error model E from falsification runs,
+print it in words, draw it.
+
+    cegis model fit RUN_DIR [RUN_DIR ...] --out MODEL.json [--scenario S] [--include-safe]
+                    [--region all|safe]
+    cegis model show MODEL.json [--against RUN_DIR] [--include-safe] [--json]
+    cegis model plot MODEL.json --out DIR
+
+The scenario comes from the runs' config (`--scenario` overrides it) and the learner's settings
+from its `learn` line. Only counterexample traces are used unless `--include-safe` (the safe
+samples are then simulated again, which takes as long as the campaign did). Exit 0, or 2 on bad
+input with a one-line error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from cegis.diagnostics import CegisError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
+    sub.required = True
+    fit = sub.add_parser("fit", help="learn E from the traces of run folders")
+    fit.add_argument("runs", nargs="+", metavar="RUN_DIR", help="folders written by cegis falsify")
+    fit.add_argument("--out", required=True, metavar="MODEL.json", help="the model file to write")
+    fit.add_argument("--scenario", help="the .scn file (default: the one the runs were made with)")
+    fit.add_argument(
+        "--include-safe",
+        action="store_true",
+        help="also learn from the safe traces (re-simulated: slow)",
+    )
+    fit.add_argument(
+        "--region",
+        choices=("safe", "all"),
+        help="samples used: up to each trace's first exit from phi_M's safe set, or all "
+        "(default: the scenario's learn setting)",
+    )
+    show = sub.add_parser("show", help="print a model's clusters and miss regions in words")
+    show.add_argument("model", metavar="MODEL.json")
+    show.add_argument(
+        "--against", metavar="RUN_DIR", help="also the coverage of this run's perception samples"
+    )
+    show.add_argument(
+        "--include-safe",
+        action="store_true",
+        help="with --against: all traces, not only counterexamples",
+    )
+    show.add_argument("--json", action="store_true", help="print one JSON object")
+    plot = sub.add_parser("plot", help="draw a model (and its data) as PNG files")
+    plot.add_argument("model", metavar="MODEL.json")
+    plot.add_argument("--out", required=True, metavar="DIR", help="folder for the PNG files")
+
+
+def run(args: argparse.Namespace) -> int:
+    return {"fit": _fit, "show": _show, "plot": _plot}[args.action](args)
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from cegis.runtime.surrogate.error_model import ErrorModel
+    from cegis.runtime.surrogate.learn import fit_model
+    from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
+
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise CegisError(f"--out {out}: no folder {out.parent}")
+    runs = [read_run(folder) for folder in args.runs]
+    scenario, notes = run_scenario(runs, args.scenario)
+    for note in notes:
+        print(note, file=sys.stderr)
+    progress = _progress("replaying safe samples") if args.include_safe else None
+    traces, labels = run_traces(scenario, runs, args.include_safe, progress=progress)
+    settings = scenario.learn
+    if args.region:
+        settings = dataclasses.replace(settings, region=args.region)
+    model = fit_model(scenario, traces, settings, [str(r.folder) for r in runs], labels)
+    provenance = dict(model.provenance)
+    provenance["data"] = {**provenance["data"], "include_safe": bool(args.include_safe)}
+    model = ErrorModel(model.outputs, provenance)
+    model.save(out)
+    print(_text(model))
+    print(f"wrote {out}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from cegis.runtime.surrogate.coverage import coverage
+    from cegis.runtime.surrogate.error_model import load
+    from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
+
+    model = load(args.model)
+    covered = None
+    if args.include_safe and not args.against:
+        raise CegisError("--include-safe needs --against RUN_DIR")
+    if args.against:
+        run = read_run(args.against)
+        scenario, notes = run_scenario([run])
+        for note in notes:
+            print(note, file=sys.stderr)
+        progress = _progress("replaying safe samples") if args.include_safe else None
+        traces, labels = run_traces(scenario, [run], args.include_safe, progress=progress)
+        region = model.provenance.get("learner", {}).get("region", "safe")
+        covered = coverage(model, scenario, traces, region, labels)
+    if args.json:
+        record: dict[str, Any] = model.to_json()
+        if covered is not None:
+            record["coverage"] = {
+                name: {"inside": inside, "total": total, "run": str(args.against)}
+                for name, (inside, total) in covered.items()
+            }
+        sys.stdout.write(json.dumps(record) + "\n")
+        return 0
+    print(_text(model))
+    if covered is not None:
+        which = "all traces" if args.include_safe else "counterexample traces"
+        print(f"coverage of {args.against} ({which}):")
+        for name, (inside, total) in covered.items():
+            share = f" ({100 * inside / total:.1f}%)" if total else ""
+            print(f"  {name}: {inside} of {total} samples inside h_M{share}")
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from cegis.lang import load as load_scenario
+    from cegis.runtime.surrogate.error_model import load
+    from cegis.runtime.surrogate.plots import plot_model
+    from cegis.runtime.surrogate.runs import read_run, run_traces
+
+    model = load(args.model)
+    source = model.provenance.get("scenario", {}).get("path")
+    if not source or not Path(source).is_file():
+        raise CegisError(f"{args.model}: its scenario {source!r} cannot be read")
+    scenario = load_scenario(source)
+    folders = [Path(f) for f in model.provenance.get("runs", [])]
+    present = [f for f in folders if (f / "store.sqlite").is_file()]
+    for folder in sorted(set(folders) - set(present)):
+        print(f"note: run {folder} is gone; its data are not drawn", file=sys.stderr)
+    traces = None
+    if present:
+        include_safe = bool(model.provenance.get("data", {}).get("include_safe"))
+        progress = _progress("replaying safe samples") if include_safe else None
+        traces, _ = run_traces(
+            scenario, [read_run(f) for f in present], include_safe, None, progress
+        )
+    for path in plot_model(model, scenario, args.out, traces):
+        print(f"wrote {path}")
+    return 0
+
+
+def _progress(what: str):
+    def report(done: int, total: int) -> None:
+        if done == total or done % 10 == 0:
+            print(f"  {what}: {done}/{total}", file=sys.stderr, flush=True)
+
+    return report
+
+
+def _number(value: float) -> str:
+    return f"{value:.4g}"
+
+
+def _formula(coef: tuple[float, ...], bias: float, inputs: tuple[str, ...]) -> str:
+    """a . x + b as text: `0.013 + 0.05 d - 1.2 theta` (zero terms left out)."""
+    text = _number(bias)
+    for c, name in zip(coef, inputs, strict=True):
+        if c != 0:
+            text += f" {'-' if c < 0 else '+'} {_number(abs(c))} {name}"
+    return text
+
+
+def _box_text(low: tuple[float, ...], high: tuple[float, ...], inputs, units) -> str:
+    parts = []
+    for lo, hi, name in zip(low, high, inputs, strict=True):
+        unit = f" {units[name]}" if units.get(name) else ""
+        parts.append(f"{name} in [{_number(lo)}, {_number(hi)}]{unit}")
+    return ", ".join(parts)
+
+
+def _text(model) -> str:
+    """The model in words: per output its clusters (domain, band, points) and miss regions."""
+    p = model.provenance
+    units = dict(p.get("units", {}))
+    learner = p.get("learner", {})
+    scenario = p.get("scenario", {})
+    data = p.get("data", {})
+    lines = [
+        f"error model of {scenario.get('name', '?')} ({scenario.get('path', '?')}), "
+        f"{data.get('traces', '?')} traces from {len(p.get('runs', []))} run(s); "
+        f"{learner.get('method', '?')}, seed {p.get('seed', '?')}, region "
+        f"{learner.get('region', '?')}, margin {learner.get('margin', '?')}"
+    ]
+    fits = p.get("fit", {})
+    for name, output in model.outputs.items():
+        unit = units.get(name, "")
+        fit = fits.get(name, {})
+        chosen = ""
+        if fit:
+            bound = learner.get("bound")
+            worst = fit.get("worst_mean_width", 0.0)
+            if learner.get("clusters"):
+                chosen = f"; {learner['clusters']} clusters asked for"
+            else:
+                verdict = "met" if fit.get("bound_met") else "NOT met"
+                chosen = (
+                    f"; bound {bound} {unit} {verdict} (worst cluster mean width "
+                    f"{_number(worst)} {unit} with {fit.get('clusters')} clusters)"
+                )
+        points = data.get("points", {}).get(name, "?")
+        lines.append(
+            f"{name} = nominal + E({', '.join(output.inputs)}): {len(output.clusters)} clusters, "
+            f"{len(output.miss_regions)} miss regions, {points} points{chosen}"
+        )
+        for j, c in enumerate(output.clusters, 1):
+            lines.append(
+                f"  cluster {j} ({c.points} points): "
+                f"{_box_text(c.domain.low, c.domain.high, output.inputs, units)}"
+            )
+            lines.append(
+                f"    error from {_formula(c.low.coef, c.low.bias, output.inputs)} "
+                f"to {_formula(c.up.coef, c.up.bias, output.inputs)} {unit}".rstrip()
+            )
+        for j, m in enumerate(output.miss_regions, 1):
+            lines.append(
+                f"  miss region {j} ({m.points} points): "
+                f"{_box_text(m.domain.low, m.domain.high, output.inputs, units)}: "
+                "no detection (inf) possible"
+            )
+        lines.append("  elsewhere: error 0 (the nominal model)")
+    return "\n".join(lines)

@@ -1,0 +1,45 @@
+"""How much of a run's perception lies inside the learned h_M (the paper's Eq. 3 on any data).
+
+On the training traces every point is inside by construction; on traces not used for fitting the
+fraction inside says whether more data would change the model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.scenario import Scenario
+from cegis.runtime.surrogate.data import modelled, point_sets
+from cegis.runtime.surrogate.error_model import ErrorModel
+from cegis.runtime.trace import Trace
+
+
+def check_matches(model: ErrorModel, scenario: Scenario) -> None:
+    """A CegisError unless the model has exactly the scenario's `E(...)` outputs and inputs."""
+    wanted = {r.output: tuple(r.error_inputs or ()) for r in modelled(scenario)}
+    have = {name: m.inputs for name, m in model.outputs.items()}
+    if wanted != have:
+        shown = lambda table: ", ".join(  # noqa: E731
+            f"{o}({', '.join(i)})" for o, i in table.items()
+        )
+        raise CegisError(
+            f"the error model is for {shown(have) or 'no output'}, but scenario "
+            f"{scenario.name} learns {shown(wanted) or 'no output'}"
+        )
+
+
+def coverage(
+    model: ErrorModel,
+    scenario: Scenario,
+    traces: Sequence[Trace],
+    region: str = "safe",
+    labels: Sequence[str] | None = None,
+) -> dict[str, tuple[int, int]]:
+    """output -> (points inside h_M, points) over `traces` in `region` (see `data.points`)."""
+    check_matches(model, scenario)
+    sets = point_sets(scenario, traces, region, labels)
+    return {
+        name: (int(model.outputs[name].contains(s.X, s.e).sum()), len(s))
+        for name, s in sets.items()
+    }

@@ -1,0 +1,298 @@
+"""Learning the perception error model E from counterexample traces (the paper's Section IV-B).
+
+For each output with an `E(...)` term the points (x, e) of `data.point_sets` are split in two:
+
+- finite errors are clustered (KMeans or a Gaussian mixture) in the standardised X_M x Y_i space
+  (metres and radians do not mix); per cluster j the domain D_j is the smallest box holding its
+  x and the band low_j(x) <= e <= up_j(x) has linear ends fitted by one linear program (cvxpy):
+  least total width over the cluster's points, every point inside, and low_j <= up_j at every
+  vertex of D_j so the band never crosses inside its box. The number of clusters is fixed, or
+  the smallest one up to a maximum whose every cluster's mean band width meets a declared bound;
+- points where nothing was detected (e = +inf) cannot enter an LP: they form miss regions, the
+  boxes of single-linkage groups in the standardised X_M (neighbours within `miss_gap`).
+
+Every training point lies in the learned h_M (the paper's Eq. 3): each band end is widened by
+its worst residual violation after solving, so `OutputModel.contains` holds for every point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.scenario import LearnSettings, Scenario
+from cegis.runtime.surrogate.bands import fit_band, loo_box
+from cegis.runtime.surrogate.data import REGIONS, PointSet, modelled, point_sets
+from cegis.runtime.surrogate.error_model import Box, ErrorModel, MissRegion, OutputModel
+from cegis.runtime.trace import Trace
+
+METHODS = ("kmeans", "gmm")
+
+
+@dataclass(frozen=True)
+class OutputFit:
+    """What the learner found for one output: the number of finite clusters chosen, whether the
+    bound was met, each tried number's worst mean band width, and every point's label (cluster
+    j < J, miss region J + m; order as in the OutputModel)."""
+
+    clusters: int
+    bound_met: bool
+    tried: Mapping[int, float]
+    labels: np.ndarray
+
+    @property
+    def worst_mean_width(self) -> float:
+        return self.tried.get(self.clusters, 0.0)
+
+
+class ErrorLearner:
+    """Learns an ErrorModel from traces, scikit-learn style: parameters in `__init__` (those
+    of the `learn` line, see `LearnSettings`), `fit` sets `model_`, `fits_` (output ->
+    OutputFit) and `points_` (output -> PointSet) and returns the model."""
+
+    def __init__(
+        self,
+        method: str = "gmm",
+        clusters: int = 0,
+        max_clusters: int = 8,
+        bound: float = 1.0,
+        miss_gap: float = 0.5,
+        margin: float = 2.0,
+        region: str = "safe",
+        seed: int = 0,
+    ) -> None:
+        self.method = method
+        self.clusters = clusters
+        self.max_clusters = max_clusters
+        self.bound = bound
+        self.miss_gap = miss_gap
+        self.margin = margin
+        self.region = region
+        self.seed = seed
+
+    def get_params(self) -> dict[str, Any]:
+        return {
+            "method": self.method,
+            "clusters": self.clusters,
+            "max_clusters": self.max_clusters,
+            "bound": self.bound,
+            "miss_gap": self.miss_gap,
+            "margin": self.margin,
+            "region": self.region,
+            "seed": self.seed,
+        }
+
+    def _check(self) -> None:
+        if self.method not in METHODS:
+            raise CegisError(
+                f"learn method must be one of {', '.join(METHODS)}, not {self.method!r}"
+            )
+        if self.region not in REGIONS:
+            raise CegisError(
+                f"learn region must be one of {', '.join(REGIONS)}, not {self.region!r}"
+            )
+        if not (isinstance(self.clusters, int) and self.clusters >= 0):
+            raise CegisError(f"learn clusters must be a whole number >= 0, not {self.clusters!r}")
+        if not (isinstance(self.max_clusters, int) and self.max_clusters >= 1):
+            raise CegisError(f"learn max_clusters must be >= 1, not {self.max_clusters!r}")
+        for name in ("bound", "miss_gap", "margin"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise CegisError(f"learn {name} must be a finite number >= 0, not {value!r}")
+
+    def fit(
+        self,
+        scenario: Scenario,
+        traces: Sequence[Trace],
+        runs: Sequence[str | Path] = (),
+        labels: Sequence[str] | None = None,
+    ) -> ErrorModel:
+        """Learn E for every output with an `E(...)` term from `traces` (`runs`: the folders
+        they came from, for the provenance; `labels` name the traces in error messages)."""
+        self._check()
+        self.points_ = point_sets(scenario, traces, self.region, labels)
+        outputs: dict[str, OutputModel] = {}
+        self.fits_: dict[str, OutputFit] = {}
+        for output, data in self.points_.items():
+            outputs[output], self.fits_[output] = self._fit_output(data)
+        self.model_ = ErrorModel(outputs, self._provenance(scenario, traces, runs))
+        return self.model_
+
+    def _fit_output(self, data: PointSet) -> tuple[OutputModel, OutputFit]:
+        finite = np.isfinite(data.e)
+        X, e = data.X[finite], data.e[finite]
+        mean, scale = _standardiser(data.X)
+        features = np.column_stack([(X - mean) / scale, _standardised(data.y[finite])])
+        assignment, tried, chosen = self._choose(features, X, e)
+        limit = loo_box(data.X, self.margin) if len(data.X) else None
+        found = []
+        for j in range(assignment.max() + 1 if len(assignment) else 0):
+            members = assignment == j
+            cluster = fit_band(X[members], e[members], self.margin)[0]
+            found.append(dataclasses.replace(cluster, domain=_within(cluster.domain, limit)))
+        clusters, rank = _ordered(found)
+        misses, miss_group = self._miss_regions(data.X[~finite], mean, scale)
+        misses = [dataclasses.replace(m, domain=_within(m.domain, limit)) for m in misses]
+        miss_regions, miss_rank = _ordered(misses)
+        labels = np.empty(len(data.e), dtype=int)
+        labels[finite] = rank[assignment]
+        labels[~finite] = len(clusters) + miss_rank[miss_group]
+        met = self.clusters > 0 or chosen == 0 or tried[chosen] <= self.bound
+        model = OutputModel(data.output, data.inputs, tuple(clusters), tuple(miss_regions))
+        return model, OutputFit(chosen, met, tried, labels)
+
+    def _choose(
+        self, features: np.ndarray, X: np.ndarray, e: np.ndarray
+    ) -> tuple[np.ndarray, dict[int, float], int]:
+        """The clustering of the finite points: with a fixed `clusters`, that many; else the
+        smallest number up to `max_clusters` whose every tight band has a mean width within
+        `bound` (or the one with the least worst width if none has). Returns the labels, each
+        tried number's worst mean width and the number chosen (0 when there are no points)."""
+        distinct = len(np.unique(features, axis=0)) if len(e) else 0
+        wanted = [self.clusters] if self.clusters else range(1, self.max_clusters + 1)
+        tried: dict[int, float] = {}
+        best: tuple[float, int, np.ndarray] = (math.inf, 0, np.zeros(0, dtype=int))
+        for k in sorted({min(k, distinct) for k in wanted} - {0}):
+            assignment = self._cluster(features, k)
+            worst = max(
+                fit_band(X[assignment == j], e[assignment == j])[1]
+                for j in range(assignment.max() + 1)
+            )
+            tried[k] = worst
+            if worst < best[0]:
+                best = (worst, k, assignment)
+            if self.clusters == 0 and worst <= self.bound:
+                break
+        _, chosen, assignment = best
+        return assignment, tried, chosen
+
+    def _cluster(self, features: np.ndarray, k: int) -> np.ndarray:
+        """Labels 0..k'-1 (k' <= k, no empty label) of the rows of `features`. Repeated rows
+        (a car at rest) are clustered once with their count as weight."""
+        from sklearn.cluster import KMeans
+        from sklearn.exceptions import ConvergenceWarning
+        from sklearn.mixture import GaussianMixture
+        from threadpoolctl import threadpool_limits
+
+        if k == 1:
+            return np.zeros(len(features), dtype=int)
+        rows, inverse, counts = np.unique(features, axis=0, return_inverse=True, return_counts=True)
+        with warnings.catch_warnings(), threadpool_limits(1):
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            if self.method == "kmeans":
+                kmeans = KMeans(k, n_init=4, random_state=self.seed)
+                found = kmeans.fit_predict(rows, sample_weight=counts)[inverse.reshape(-1)]
+            else:
+                mixture = GaussianMixture(k, n_init=2, reg_covar=1e-6, random_state=self.seed)
+                found = mixture.fit(features).predict(features)
+        _, compact = np.unique(found, return_inverse=True)
+        return compact.reshape(-1)
+
+    def _miss_regions(
+        self, X: np.ndarray, mean: np.ndarray, scale: np.ndarray
+    ) -> tuple[list[MissRegion], np.ndarray]:
+        """The no-detection points' single-linkage groups in standardised X_M (a chain of
+        neighbours within `miss_gap`), each with its box, and each point's group."""
+        if len(X) == 0:
+            return [], np.zeros(0, dtype=int)
+        distinct, inverse = np.unique(X, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        if self.miss_gap > 0:
+            from sklearn.cluster import DBSCAN
+
+            scan = DBSCAN(eps=self.miss_gap, min_samples=1)
+            group = scan.fit_predict((distinct - mean) / scale)[inverse]
+        else:
+            group = inverse
+        regions = []
+        for g in range(group.max() + 1):
+            members = group == g
+            box = loo_box(X[members], self.margin)
+            regions.append(MissRegion(box, int(members.sum())))
+        return regions, group
+
+    def _provenance(
+        self, scenario: Scenario, traces: Sequence[Trace], runs: Sequence[str | Path]
+    ) -> dict[str, Any]:
+        source = Path(scenario.source)
+        digest = hashlib.sha256(source.read_bytes()).hexdigest() if source.is_file() else None
+        units = dict(scenario.surrogate.units)
+        for relation in modelled(scenario):
+            truth = relation.truth
+            units[relation.output] = scenario.surrogate.units.get(truth, "") if truth else ""
+        return {
+            "scenario": {"name": scenario.name, "path": str(source), "sha256": digest},
+            "runs": [str(r) for r in runs],
+            "seed": self.seed,
+            "learner": self.get_params(),
+            "units": units,
+            "data": {
+                "traces": len(traces),
+                "points": {o: len(p) for o, p in self.points_.items()},
+                "no_detection": {o: int(np.isinf(p.e).sum()) for o, p in self.points_.items()},
+            },
+            "fit": {
+                o: {
+                    "clusters": f.clusters,
+                    "bound_met": f.bound_met,
+                    "worst_mean_width": f.worst_mean_width,
+                    "tried": {str(k): w for k, w in f.tried.items()},
+                }
+                for o, f in self.fits_.items()
+            },
+        }
+
+
+def fit_model(
+    scenario: Scenario,
+    traces: Sequence[Trace],
+    settings: LearnSettings | None = None,
+    runs: Sequence[str | Path] = (),
+    labels: Sequence[str] | None = None,
+) -> ErrorModel:
+    """The ErrorModel the scenario's `learn` settings (or `settings`) give for `traces`."""
+    settings = scenario.learn if settings is None else settings
+    return ErrorLearner(**asdict(settings)).fit(scenario, traces, runs, labels)
+
+
+def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Column means and standard deviations (1 where a column is constant or empty)."""
+    if len(X) == 0:
+        return np.zeros(X.shape[1]), np.ones(X.shape[1])
+    scale = X.std(axis=0)
+    return X.mean(axis=0), np.where(scale > 0, scale, 1.0)
+
+
+def _standardised(values: np.ndarray) -> np.ndarray:
+    mean, scale = _standardiser(values[:, None])
+    return (values - mean[0]) / scale[0]
+
+
+def _within(box: Box, limit: Box | None) -> Box:
+    """`box` cut to `limit` (the states of all the output's data, with their margins): a margin
+    never takes a cluster past the states seen. Bands stay uncrossed on the smaller box."""
+    if limit is None:
+        return box
+    low = tuple(max(a, b) for a, b in zip(box.low, limit.low, strict=True))
+    high = tuple(min(a, b) for a, b in zip(box.high, limit.high, strict=True))
+    return Box(low, high)
+
+
+def _ordered(regions: list[Any]) -> tuple[list[Any], np.ndarray]:
+    """Clusters or miss regions sorted by their boxes (low corner first), and each old index's
+    new position."""
+    order = sorted(
+        range(len(regions)), key=lambda j: (*regions[j].domain.low, *regions[j].domain.high)
+    )
+    rank = np.empty(len(order), dtype=int)
+    rank[order] = np.arange(len(order))
+    return [regions[j] for j in order], rank
