@@ -94,10 +94,10 @@ def _show(args: argparse.Namespace) -> int:
     from cegis.runtime.surrogate.error_model import load
     from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
 
-    model = load(args.model)
-    covered = None
     if args.include_safe and not args.against:
         raise CegisError("--include-safe needs --against RUN_DIR")
+    model = load(args.model)
+    covered = None
     if args.against:
         run = read_run(args.against)
         scenario, notes = run_scenario([run])

@@ -52,8 +52,7 @@ def modelled(scenario: Scenario) -> tuple[PerceptionRelation, ...]:
 def kept_samples(scenario: Scenario, trace: Trace, region: str = "safe") -> int:
     """How many leading samples of `trace` count in `region`: all of them, or (safe) those
     before its first state outside phi_M's safe set (a trace starting outside keeps one)."""
-    if region not in REGIONS:
-        raise CegisError(f"region must be one of {', '.join(REGIONS)}, not {region!r}")
+    _check_region(region)
     if region == "all" or trace.length == 0:
         return trace.length
     return counted(scenario, trace, safe_set(scenario)) + 1
@@ -67,7 +66,8 @@ def point_sets(
 ) -> dict[str, PointSet]:
     """Every modelled output's points from `traces` (see the module docstring). `labels` name
     the traces in error messages (default "trace N"). A NaN or -inf output, a non-finite input
-    or a missing series is a CegisError naming the trace and the sample."""
+    or a missing series is a CegisError naming the trace and the step."""
+    _check_region(region)
     names = list(labels) if labels is not None else [f"trace {i}" for i in range(len(traces))]
     sets = {}
     for relation in modelled(scenario):
@@ -75,6 +75,7 @@ def point_sets(
         X, e, y = [np.zeros((0, len(inputs)))], [np.zeros(0)], [np.zeros(0)]
         source, step = [np.zeros(0, dtype=int)], [np.zeros(0, dtype=int)]
         for i, trace in enumerate(traces):
+            _check_series(scenario, relation.output, trace, names[i])
             n = kept_samples(scenario, trace, region)
             xs, es, ys = _trace_points(scenario, relation, trace, n, names[i])
             X.append(xs)
@@ -104,10 +105,12 @@ def points(
     return {k: (s.X, s.e) for k, s in point_sets(scenario, traces, region, labels).items()}
 
 
-def _trace_points(
-    scenario: Scenario, relation: PerceptionRelation, trace: Trace, n: int, name: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    output = relation.output
+def _check_region(region: str) -> None:
+    if region not in REGIONS:
+        raise CegisError(f"region must be one of {', '.join(REGIONS)}, not {region!r}")
+
+
+def _check_series(scenario: Scenario, output: str, trace: Trace, name: str) -> None:
     if output not in trace.perception:
         raise CegisError(f"{name}: the trace has no perception output {output!r}")
     missing = [s for s in scenario.surrogate.state if s not in trace.signals]
@@ -115,6 +118,12 @@ def _trace_points(
         raise CegisError(
             f"{name}: the trace has no model state {', '.join(missing)} (made by another scenario?)"
         )
+
+
+def _trace_points(
+    scenario: Scenario, relation: PerceptionRelation, trace: Trace, n: int, name: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    output = relation.output
     states = {s: np.asarray(trace.signals[s], dtype=float)[:n] for s in scenario.surrogate.state}
     numbers = {k: float(v) for k, v in trace.params.items() if not isinstance(v, str)}
     inputs = tuple(relation.error_inputs or ())
@@ -125,12 +134,15 @@ def _trace_points(
     bad_x = ~np.isfinite(X).all(axis=-1)
     if bad_x.any():
         i = int(np.argmax(bad_x))
-        raise CegisError(f"{name}, sample {i}: an E input of {output} is {X[i].tolist()}")
+        raise CegisError(
+            f"{name}, step {i} (t = {i * trace.dt:g} s): an E input of {output} is {X[i].tolist()}"
+        )
     bad_y = np.isnan(y) | (y == -math.inf) | ~np.isfinite(nominal)
     if bad_y.any():
         i = int(np.argmax(bad_y))
         raise CegisError(
-            f"{name}, sample {i}: {output} = {y[i]!r} (nominal {float(nominal[i])!r}); "
+            f"{name}, step {i} (t = {i * trace.dt:g} s): {output} = {float(y[i])!r} "
+            f"(nominal {float(nominal[i])!r}); "
             "only finite values and +inf (no detection) can be learned"
         )
     return X, np.where(y == math.inf, math.inf, y - nominal), y

@@ -124,7 +124,6 @@ def _replayed(
 ) -> list[tuple[int, Trace]]:
     """The run's safe samples simulated again, each checked against its stored robustness."""
     from cegis.runtime.falsify.executors import open_engine
-    from cegis.runtime.falsify.problem import run_sample
     from cegis.runtime.falsify.problems import ScenarioProblem
 
     camera = run.problem.get("camera_size")
@@ -137,20 +136,20 @@ def _replayed(
     safe = [s for s in run.samples if s.status == "ok" and not s.violated]
     replayed = []
     with open_engine("local", workers) as engine:
-        futures = [engine.executor.submit(run_sample, problem, s.params, None) for s in safe]
+        futures = [engine.executor.submit(problem.evaluate, s.params) for s in safe]
         for done, (sample, future) in enumerate(zip(safe, futures, strict=True), 1):
-            outcome = future.result()
-            if outcome.status != "ok" or outcome.trace is None:
+            where = f"{run.folder} sample {sample.index}"
+            try:
+                robustness, trace = future.result()
+            except Exception as error:  # the episode itself failed in the worker
+                raise CegisError(f"{where}: replaying it failed ({error})") from None
+            robustness = {k: float(v) for k, v in robustness.items()}
+            if trace is None or not _same(robustness, sample.robustness):
                 raise CegisError(
-                    f"{run.folder} sample {sample.index}: replaying it failed ({outcome.error})"
+                    f"{where}: its replay gives robustness {json.dumps(robustness)}, the store "
+                    f"{json.dumps(sample.robustness)} (the simulator or the scenario changed)"
                 )
-            if not _same(outcome.robustness, sample.robustness):
-                raise CegisError(
-                    f"{run.folder} sample {sample.index}: its replay gives robustness "
-                    f"{json.dumps(outcome.robustness)}, the store {json.dumps(sample.robustness)} "
-                    "(the simulator or the scenario changed since the run)"
-                )
-            replayed.append((sample.index, outcome.trace))
+            replayed.append((sample.index, trace))
             if progress:
                 progress(done, len(safe))
     return replayed

@@ -1,0 +1,183 @@
+"""`cegis model fit|show|plot` on run folders: a hand-made one, and a real short campaign."""
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from surrogate_helpers import ROOT
+
+from cegis.cli import main
+from cegis.runtime.falsify.store import Sample, Store
+from cegis.runtime.trace import PerceptionTrace, Trace
+
+
+def _scenario_copy(folder: Path, horizon: str = "4 s") -> Path:
+    """scenarios/lane.scn with its import made absolute (and another horizon if asked)."""
+    text = (ROOT / "scenarios" / "lane.scn").read_text()
+    text = text.replace('import "../specs/lane.mtl"', f'import "{ROOT / "specs" / "lane.mtl"}"')
+    text = text.replace("terminate after 4 s", f"terminate after {horizon}")
+    path = folder / "lane.scn"
+    path.write_text(text)
+    return path
+
+
+def _trace(rng: np.random.Generator) -> Trace:
+    """A lane trace: the detector is right near theta = 0 and 1.7 m off beyond 0.2 rad."""
+    n = 30
+    theta = rng.uniform(-0.3, 0.3) + np.linspace(0, 0.05, n)
+    d = rng.uniform(-0.8, 0.8) + np.linspace(0, 0.1, n)
+    e = np.where(theta > 0.2, -1.7, 0.0) + rng.uniform(-0.02, 0.02, n)
+    signals = {"d": d, "theta": theta, "v": np.full(n, 6.0)}
+    return Trace(dt=0.05, signals=signals, perception={"d_hat": PerceptionTrace("d", d + e, d)})
+
+
+@pytest.fixture
+def run_dir(tmp_path) -> Path:
+    """A run folder as `cegis falsify` writes it: config naming the scenario, 12 samples,
+    8 of them counterexamples with their traces."""
+    scenario = _scenario_copy(tmp_path)
+    folder = tmp_path / "run"
+    rng = np.random.default_rng(0)
+    problem = {
+        "kind": "scenario",
+        "scenario": str(scenario),
+        "sha256": hashlib.sha256(scenario.read_bytes()).hexdigest(),
+        "name": "lane_keeping",
+        "controller": {"p1": -0.5, "p2": -0.8},
+        "specs": ["bounded", "settles"],
+        "camera_size": None,
+        "horizon": None,
+    }
+    with Store(folder / "store.sqlite") as store:
+        store.set_config({"sampler": "random", "budget": 12, "seed": 1, "problem": problem})
+        for i in range(12):
+            violated = i % 3 != 0
+            robustness = {"bounded": -0.5 if violated else 0.2, "settles": 0.1}
+            store.record(Sample(i, {"d0": 0.0}, robustness), _trace(rng) if violated else None)
+    return folder
+
+
+def test_fit_show_and_plot_a_run(run_dir, tmp_path, capsys):
+    model = tmp_path / "model.json"
+    assert main(["model", "fit", str(run_dir), "--out", str(model)]) == 0
+    out = capsys.readouterr().out
+    assert "d_hat = nominal + E(d, theta)" in out and "cluster 1" in out and "error from" in out
+    record = json.loads(model.read_text())
+    assert record["format"] == "cegis-error-model" and record["runs"] == [str(run_dir)]
+    assert record["data"] == {
+        "traces": 8,
+        "points": {"d_hat": 240},
+        "no_detection": {"d_hat": 0},
+        "include_safe": False,
+    }
+
+    assert main(["model", "show", str(model), "--against", str(run_dir)]) == 0
+    out = capsys.readouterr().out
+    assert "d_hat: 240 of 240 samples inside h_M (100.0%)" in out
+    assert "theta in [" in out and " rad" in out  # domain boxes in the states' units
+
+    assert main(["model", "show", str(model), "--json", "--against", str(run_dir)]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    clusters = shown["outputs"]["d_hat"]["clusters"]
+    assert clusters and {"domain", "low", "up", "points"} <= set(clusters[0])
+    assert shown["outputs"]["d_hat"]["miss_regions"] == []
+    assert shown["coverage"]["d_hat"]["inside"] == shown["coverage"]["d_hat"]["total"] == 240
+
+    plots = tmp_path / "plots"
+    assert main(["model", "plot", str(model), "--out", str(plots)]) == 0
+    pngs = sorted(p.name for p in plots.iterdir())
+    assert pngs == ["d_hat_clusters.png", "d_hat_model.png"]
+    for name in pngs:
+        assert (plots / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_changed_scenario_is_noted_and_a_region_flag_counts(run_dir, tmp_path, capsys):
+    scenario = Path(json.loads(_config(run_dir))["problem"]["scenario"])
+    scenario.write_text(scenario.read_text() + "# edited\n")
+    model = tmp_path / "model.json"
+    assert main(["model", "fit", str(run_dir), "--out", str(model), "--region", "all"]) == 0
+    captured = capsys.readouterr()
+    assert "changed since run" in captured.err
+    assert json.loads(model.read_text())["learner"]["region"] == "all"
+
+
+def _config(run_dir: Path) -> str:
+    with Store(run_dir / "store.sqlite") as store:
+        return json.dumps(store.config())
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["model", "fit", "{tmp}", "--out", "{tmp}/m.json"], "not a run folder"),
+        (["model", "fit", "{run}", "--out", "{tmp}/no/m.json"], "no folder"),
+        (["model", "show", "{tmp}/missing.json"], "no such model file"),
+        (["model", "show", "{bad}"], "not a cegis error model"),
+        (["model", "show", "{bad}", "--include-safe"], "needs --against"),
+        (["model", "plot", "{bad}", "--out", "{tmp}/p"], "not a cegis error model"),
+        (["model", "fit", "{run}"], "--out"),
+        (["model", "frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(run_dir, tmp_path, capsys, args, words):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something else"}')
+    filled = [a.format(tmp=tmp_path, run=run_dir, bad=bad) for a in args]
+    assert main(filled) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err and "Traceback" not in err
+
+
+def test_a_scenario_that_is_gone_asks_for_scenario(run_dir, tmp_path, capsys):
+    Path(json.loads(_config(run_dir))["problem"]["scenario"]).unlink()
+    assert main(["model", "fit", str(run_dir), "--out", str(tmp_path / "m.json")]) == 2
+    assert "pass --scenario" in capsys.readouterr().err
+    again = _scenario_copy(tmp_path / "run")
+    args = ["model", "fit", str(run_dir), "--out", str(tmp_path / "m.json")]
+    assert main([*args, "--scenario", str(again)]) == 0
+
+
+def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
+    """A 1 s lane campaign at 32x24: the safe samples are simulated again, checked against
+    their stored robustness, and join the data."""
+    scenario = _scenario_copy(tmp_path, "1 s")
+    run = tmp_path / "run"
+    args = ["falsify", str(scenario), "--controller", "p1=-0.5,p2=-0.8", "--sampler", "random"]
+    args += [
+        "--budget",
+        "6",
+        "--seed",
+        "8",
+        "--workers",
+        "1",
+        "--camera",
+        "32x24",
+        "--out",
+        str(run),
+    ]
+    assert main(args) in (0, 1)
+    with Store(run / "store.sqlite") as store:
+        samples = store.samples()
+    violated = sum(s.violated for s in samples)
+    assert 0 < violated < 6, "the seed should give both kinds of traces"
+    capsys.readouterr()
+    only = tmp_path / "cex.json"
+    both = tmp_path / "all.json"
+    assert main(["model", "fit", str(run), "--out", str(only), "--region", "all"]) == 0
+    assert (
+        main(["model", "fit", str(run), "--out", str(both), "--include-safe", "--region", "all"])
+        == 0
+    )
+    counts = [json.loads(p.read_text())["data"] for p in (only, both)]
+    assert counts[0]["traces"] == violated and counts[1]["traces"] == 6
+    assert counts[1]["points"]["d_hat"] == 6 * 21 and counts[1]["include_safe"]
+    capsys.readouterr()
+    assert (
+        main(["model", "show", str(only), "--against", str(run), "--include-safe", "--json"]) == 0
+    )
+    coverage = json.loads(capsys.readouterr().out)["coverage"]["d_hat"]
+    assert coverage["total"] == 6 * 21 and coverage["inside"] >= violated * 21
+    assert not math.isnan(coverage["inside"])
