@@ -116,11 +116,14 @@ def _band_margins(
     up: Linear,
 ) -> tuple[float, float]:
     """How far each end must move out so that every distinct point supporting it would lie
-    inside the band fitted without that point."""
+    inside the band fitted without that point. Only a vertex of the points' convex hull in
+    (x, e) can lie outside a band fitted to the others."""
     slack = 1e-7 * (1 + np.abs(errors))
     support = (low(points) - errors >= -slack) | (errors - up(points) >= -slack)
+    vertex = np.zeros(len(points), dtype=bool)
+    vertex[_hull_vertices(np.column_stack([points, errors]))] = True
     low_margin = up_margin = 0.0
-    for i in np.flatnonzero(support):
+    for i in np.flatnonzero(support & vertex):
         rest = np.arange(len(points)) != i
         rest_low, rest_up = _tight_band(points[rest], errors[rest], weight[rest], domain)
         low_margin = max(low_margin, float(rest_low(points[i : i + 1])[0] - errors[i]))
@@ -174,13 +177,22 @@ def _solver() -> str | None:
 
 
 def _hull_vertices(rows: np.ndarray) -> np.ndarray:
-    """Indices of the vertices of the rows' convex hull; every index when the hull is flat
-    (qhull needs full dimension) or the dimension is too high for it to pay."""
+    """Indices of the vertices of the rows' convex hull, found in the rows' affine span (points
+    on a line give its two ends); every index when the span's dimension is too high for qhull to
+    pay or qhull fails."""
     from scipy.spatial import ConvexHull, QhullError
 
-    if rows.shape[1] > 6 or len(rows) <= rows.shape[1] + 1:
+    centred = rows - rows.mean(axis=0)
+    _, singular, basis = np.linalg.svd(centred, full_matrices=False)
+    rank = int(np.sum(singular > 1e-9 * max(1.0, float(singular[0])))) if len(singular) else 0
+    if rank == 0:
+        return np.array([0])
+    coords = centred @ basis[:rank].T
+    if rank == 1:
+        return np.unique([np.argmin(coords[:, 0]), np.argmax(coords[:, 0])])
+    if rank > 6 or len(rows) <= rank + 1:
         return np.arange(len(rows))
     try:
-        return ConvexHull(rows).vertices
+        return ConvexHull(coords).vertices
     except (QhullError, ValueError):
         return np.arange(len(rows))

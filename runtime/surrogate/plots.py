@@ -108,7 +108,7 @@ def _clusters_figure(
     row, _ = _inf_row(points.e)
     shown_e = np.where(finite, points.e, row)
     panels = [(i, None) for i in range(k)] + ([(0, 1)] if k >= 2 else [])
-    fig = Figure(figsize=(5.2 * len(panels), 4.4), layout="constrained")
+    fig = Figure(figsize=(max(8.5, 5.2 * len(panels)), 4.8), layout="constrained")
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (i, j) in zip(axes, panels, strict=True):
         if j is None:
@@ -125,9 +125,9 @@ def _clusters_figure(
             ax.set_ylabel(_axis_label(output.inputs[j], units))
             ax.set_title("states, coloured by cluster", fontsize=9)
     fig.suptitle(
-        f"{output.output}: {len(points)} points from counterexample traces, "
-        f"{len(output.clusters)} clusters and {len(output.miss_regions)} miss regions "
-        "(each point coloured by the narrowest band holding it; x: no detection)",
+        f"{output.output}: {len(points)} points, {len(output.clusters)} clusters and "
+        f"{len(output.miss_regions)} miss regions\n(each point coloured by the narrowest band "
+        "holding it; grey: no band; x: no detection)",
         fontsize=9,
     )
     fig.savefig(path, dpi=110)
@@ -166,7 +166,7 @@ def _bands_1d(
     low_x, high_x = _extent(output, points)
     grid = np.linspace(low_x[0], high_x[0], _GRID * 4)[:, None]
     bands = output.bands(grid)
-    fig = Figure(figsize=(8.5, 4.8), layout="constrained")
+    fig = Figure(figsize=(10, 4.8), layout="constrained")
     ax = fig.subplots()
     handles = []
     for j, cluster in enumerate(output.clusters):
@@ -201,7 +201,7 @@ def _bands_1d(
     ax.set_xlim(low_x[0], high_x[0])
     ax.set_xlabel(_axis_label(output.inputs[0], units))
     ax.set_ylabel(f"E: {output.output} - nominal ({units.get(output.output, '')})")
-    ax.legend(handles=handles, fontsize=7, loc="lower left")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.set_title(
         f"learned perception error model of {output.output} (bands over their domains)", fontsize=9
     )
