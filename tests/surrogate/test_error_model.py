@@ -79,3 +79,15 @@ def test_a_foreign_or_corrupt_file_is_one_clear_error(tmp_path, text, words):
     with pytest.raises(CegisError, match=words) as info:
         load(path)
     assert "\n" not in str(info.value)
+
+
+def test_intervals_are_the_union_with_the_exact_case_as_a_last_column():
+    model = _model()
+    x = np.array([[3.5], [1.5], [5.0]])
+    got = model.intervals(x)
+    assert got.active.tolist() == [[False, False, True], [True, True, False], [False, False, False]]
+    assert got.low[1].tolist() == pytest.approx([-0.1, -0.75, 0.0])
+    assert got.may_miss.tolist() == [False, False, True]
+    again = model.intervals(torch.tensor(x))
+    for name in ("low", "up", "active", "may_miss"):
+        assert np.array_equal(np.asarray(getattr(got, name)), getattr(again, name).numpy())
