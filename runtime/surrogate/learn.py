@@ -2,17 +2,18 @@
 
 For each output with an `E(...)` term the points (x, e) of `data.point_sets` are split in two:
 
-- finite errors are clustered (KMeans or a Gaussian mixture) in the standardised X_M x Y_i space
-  (metres and radians do not mix); per cluster j the domain D_j is the smallest box holding its
-  x and the band low_j(x) <= e <= up_j(x) has linear ends fitted by one linear program (cvxpy):
-  least total width over the cluster's points, every point inside, and low_j <= up_j at every
-  vertex of D_j so the band never crosses inside its box. The number of clusters is fixed, or
-  the smallest one up to a maximum whose every cluster's mean band width meets a declared bound;
+- finite errors are clustered (a Gaussian mixture with full covariances, or KMeans) in the
+  standardised X_M x Y_i space (metres and radians do not mix); per cluster j the domain D_j is
+  the smallest box holding its x and the band low_j(x) <= e <= up_j(x) has linear ends fitted by
+  one linear program (`bands.fit_band`). The number of clusters is fixed, or the smallest one up
+  to a maximum whose every cluster's (tight) band has a mean width within a declared bound;
 - points where nothing was detected (e = +inf) cannot enter an LP: they form miss regions, the
   boxes of single-linkage groups in the standardised X_M (neighbours within `miss_gap`).
 
-Every training point lies in the learned h_M (the paper's Eq. 3): each band end is widened by
-its worst residual violation after solving, so `OutputModel.contains` holds for every point.
+Boxes and bands are then widened by `margin` times their leave-one-out margins (0 keeps the
+paper's exact model), never past the box of all the output's states (with the same margin).
+Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the arithmetic
+`OutputModel.contains` uses.
 """
 
 from __future__ import annotations
