@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train-perception": ("train_perception", "train a perception network on rendered frames"),
     "falsify": ("falsify", "search the parameter space for counterexamples of a controller"),
     "report": ("report", "render the HTML report of a check run again from its folder"),
+    "model": ("model", "learn the perception error model from falsification runs; show, plot it"),
     "lsp": ("lsp", "run the language server for .scn and .mtl files over stdio"),
 }
 

@@ -17,7 +17,7 @@ from cegis.diagnostics import Span
 from cegis.lang import ast
 from cegis.lang.scn_base import ImportLoader, keyword, top
 from cegis.lang.scn_control import ControllerChecks
-from cegis.lang.scn_settings import settings
+from cegis.lang.scn_settings import SETTINGS, settings
 from cegis.lang.scn_surrogate import SurrogateChecks
 from cegis.lang.scn_world import DISTRIBUTIONS, WorldChecks
 from cegis.runtime import scenario as sc
@@ -85,8 +85,9 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             self._observe(node)
         surrogate = self._surrogate(first.get(ast.SurrogateDecl))
         phi_s = self._require_all(of(ast.RequireDecl), step, horizon)
-        falsify = settings(self.ctx, of(ast.SettingsDecl), "falsify", sc.FalsifySettings)
-        synthesize = settings(self.ctx, of(ast.SettingsDecl), "synthesize", sc.SynthesizeSettings)
+        falsify, synthesize, learn = (
+            settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
+        )
 
         missing = [
             (ast.ScenarioDecl, "scenario NAME"),
@@ -139,6 +140,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             signal_units={n: u for n, (u, _, _) in self.signals.items()},
             falsify=falsify,
             synthesize=synthesize,
+            learn=learn,
         )
 
     def _physics_step(self, span: Span, step: float) -> float | None:

@@ -1,7 +1,7 @@
-"""The `falsify` and `synthesize` statements: keys are the fields of the runtime's settings
-dataclasses (an unknown key is an error at its position, with a did-you-mean hint), values are
-checked against each field's declaration (cegis.runtime.settings: choices, min, max), so lint
-refuses every value the run would."""
+"""The `falsify`, `synthesize` and `learn` statements: keys are the fields of the runtime's
+settings dataclasses (an unknown key is an error at its position, with a did-you-mean hint),
+values are checked against each field's declaration (cegis.runtime.settings: choices, min,
+max), so lint refuses every value the run would."""
 
 from __future__ import annotations
 
@@ -10,7 +10,15 @@ from typing import Any
 
 from cegis.lang import ast
 from cegis.lang.context import Context, suggest
+from cegis.runtime import scenario as sc
 from cegis.runtime.settings import choices, problem
+
+#: statement keyword -> the settings dataclass whose fields are its keys
+SETTINGS: dict[str, type] = {
+    "falsify": sc.FalsifySettings,
+    "synthesize": sc.SynthesizeSettings,
+    "learn": sc.LearnSettings,
+}
 
 
 def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) -> Any:
