@@ -33,8 +33,10 @@ from cegis.runtime.loop.classify import classify, count
 from cegis.runtime.loop.rundir import RESULT, RunDir, read_json, write_json
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import run_episode
+from cegis.runtime.surrogate.coverage import coverage
+from cegis.runtime.surrogate.data import exact_model
 from cegis.runtime.surrogate.error_model import ErrorModel, load
-from cegis.runtime.surrogate.learn import coverage, fit_model
+from cegis.runtime.surrogate.learn import fit_model
 from cegis.runtime.synthesis import synthesize
 from cegis.runtime.trace import Trace
 
@@ -82,7 +84,7 @@ def check(
     run.prepare(identity(scenario, options), options.resume)
     started = time.perf_counter()
     controller = scenario.controller.initial()
-    model = ErrorModel()
+    model = exact_model(scenario)
     pool: list[Trace] = []
     iterations: list[dict[str, Any]] = []
     status, reason = "failure", "max_iterations"

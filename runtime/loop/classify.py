@@ -22,8 +22,8 @@ from collections.abc import Iterable, Mapping
 
 from cegis.runtime.mtl.monitor import evaluate_specs
 from cegis.runtime.scenario import Scenario
+from cegis.runtime.surrogate.coverage import coverage
 from cegis.runtime.surrogate.error_model import ErrorModel
-from cegis.runtime.surrogate.learn import coverage
 from cegis.runtime.surrogate.rollout import replay
 from cegis.runtime.trace import Trace
 

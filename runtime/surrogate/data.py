@@ -21,6 +21,7 @@ from cegis.diagnostics import CegisError
 from cegis.runtime.expr import evaluate
 from cegis.runtime.scenario import PerceptionRelation, Scenario
 from cegis.runtime.sim.identify import counted, safe_set
+from cegis.runtime.surrogate.error_model import ErrorModel, OutputModel
 from cegis.runtime.trace import Trace
 
 REGIONS = ("safe", "all")
@@ -47,6 +48,13 @@ class PointSet:
 def modelled(scenario: Scenario) -> tuple[PerceptionRelation, ...]:
     """The perception relations with an `E(...)` term, in `perceive` order."""
     return tuple(r for r in scenario.surrogate.perceive if r.error_inputs is not None)
+
+
+def exact_model(scenario: Scenario) -> ErrorModel:
+    """The paper's initial guess h*_M: every `E(...)` output with no cluster (E = {0})."""
+    return ErrorModel(
+        {r.output: OutputModel(r.output, tuple(r.error_inputs or ())) for r in modelled(scenario)}
+    )
 
 
 def kept_samples(scenario: Scenario, trace: Trace, region: str = "safe") -> int:
