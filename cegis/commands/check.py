@@ -104,7 +104,8 @@ class _Table:
         template = self.scenario.controller
         shown = ", ".join(f"{p.name}={record['controller'][p.name]:.4g}" for p in template.params)
         falsified = record.get("falsification", {})
-        found = record.get("counterexamples", {"new": 0, "total": 0})
+        found = record.get("counterexamples")
+        counted = f"{found['new']}/{found['total']}" if found else "-"
         classes = record.get("classification")
         model = record.get("model")
         clusters = (
@@ -114,7 +115,7 @@ class _Table:
         )
         print(
             f"{record['iteration']:>4}  {shown:<28} {falsified.get('simulations', '-'):>5} "
-            f"{found['new']:>6}/{found['total']:<6} {clusters:>8}  "
+            f"{counted:>13} {clusters:>8}  "
             f"{'/'.join(str(v) for v in classes.values()) if classes else '-':<9} "
             f"{_verdict(record)}",
             flush=True,

@@ -37,7 +37,7 @@ from cegis.runtime.surrogate.coverage import coverage
 from cegis.runtime.surrogate.data import exact_model
 from cegis.runtime.surrogate.error_model import ErrorModel, load
 from cegis.runtime.surrogate.learn import fit_model
-from cegis.runtime.synthesis import synthesize
+from cegis.runtime.synthesis.search import synthesize
 from cegis.runtime.trace import Trace
 
 #: Where the loop's phases report: (phase, iteration, record so far).

@@ -102,13 +102,18 @@ def _model_images(
     from cegis.runtime.surrogate.plots import plot_model
 
     out = []
+    pool: list[Trace] = []  # Xi*: the counterexamples up to each iteration
     for it in iterations:
+        store_path = root / f"iter-{it['iteration']:02d}" / "falsify" / "store.sqlite"
+        if store_path.is_file():
+            with Store(store_path) as store:
+                pool += store.counterexamples()
         if "model" not in it:
             continue
         model = load(root / it["model"]["path"])
         folder = plots / f"model-{it['iteration']:02d}"
         folder.mkdir(exist_ok=True)
-        out.append((it["iteration"], plot_model(model, scenario, folder)))
+        out.append((it["iteration"], plot_model(model, scenario, folder, list(pool))))
     return out
 
 

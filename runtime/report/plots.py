@@ -17,17 +17,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cegis.runtime.expr import Call, Name, Num, Unary  # noqa: E402
-from cegis.runtime.mtl.formula import Predicate, Spec, children  # noqa: E402
+from cegis.runtime.mtl.formula import Always, Predicate, Spec, children  # noqa: E402
 from cegis.runtime.scenario import Scenario  # noqa: E402
 from cegis.runtime.trace import Trace  # noqa: E402
 
 
-def thresholds(specs: Sequence[Spec]) -> dict[str, list[tuple[float, str, str]]]:
-    """Per signal, the constant bounds its specs' predicates put on it: (value, op, spec name),
-    for predicates `s op c`, `abs(s) op c` (both signs) and their mirrors `c op s`."""
-    found: dict[str, list[tuple[float, str, str]]] = {}
+def thresholds(specs: Sequence[Spec]) -> dict[str, list[tuple[float, str, str, bool]]]:
+    """Per signal, the constant bounds its specs' predicates put on it: (value, op, spec name,
+    invariant), for predicates `s op c`, `abs(s) op c` (both signs) and their mirrors `c op s`;
+    `invariant` when the spec is `always P` from time 0 on (a safe set: leaving it violates)."""
+    found: dict[str, list[tuple[float, str, str, bool]]] = {}
 
-    def visit(formula: Any, spec: str) -> None:
+    def visit(formula: Any, spec: str, invariant: bool) -> None:
         if isinstance(formula, Predicate):
             for side, other, op in (
                 (formula.left, formula.right, formula.op),
@@ -37,17 +38,19 @@ def thresholds(specs: Sequence[Spec]) -> dict[str, list[tuple[float, str, str]]]
                 if value is None:
                     continue
                 if isinstance(side, Name):
-                    found.setdefault(side.id, []).append((value, op, spec))
+                    found.setdefault(side.id, []).append((value, op, spec, invariant))
                 elif isinstance(side, Call) and side.fn == "abs" and isinstance(side.args[0], Name):
                     name = side.args[0].id
-                    found.setdefault(name, []).append((value, op, spec))
-                    found[name].append((-value, _mirror(op), spec))
+                    found.setdefault(name, []).append((value, op, spec, invariant))
+                    found[name].append((-value, _mirror(op), spec, invariant))
             return
         for child in children(formula):
-            visit(child, spec)
+            visit(child, spec, invariant)
 
     for spec in specs:
-        visit(spec.formula, spec.name)
+        f = spec.formula
+        always = isinstance(f, Always) and f.interval.lo == 0 and not f.interval.bounded
+        visit(f.arg if always else f, spec.name, always)
     return found
 
 
@@ -64,9 +67,10 @@ def _constant(expr: Any) -> float | None:
 
 
 def plot_traces(scenario: Scenario, traces: Sequence[Trace], title: str, path: Path) -> Path:
-    """Each spec signal of phi_S over time for `traces` (the worst first), with the constant
-    bounds of the specs drawn as lines and the side they forbid shaded; a perception estimate
-    of a plotted signal is drawn dashed over its truth."""
+    """Each spec signal of phi_S over time for `traces` (the worst first) against the specs'
+    constant bounds: a safe set's bound (`always P`) as a solid line with the side it forbids
+    shaded, other bounds (a target to reach, say) dotted; a perception estimate of a plotted
+    signal is drawn dashed over its truth."""
     bounds = thresholds(scenario.specs)
     names = [n for n in bounds if traces and n in traces[0].signals]
     estimates = {p.truth: output for output, p in (traces[0].perception.items() if traces else ())}
@@ -87,15 +91,27 @@ def plot_traces(scenario: Scenario, traces: Sequence[Trace], title: str, path: P
                 )
                 ax.plot(t, shown, color=colour, lw=1.0, ls="--")
         low, high = ax.get_ylim()
-        for value, op, spec in bounds[name]:
+        labelled: set[str] = set()
+        for value, op, spec, invariant in bounds[name]:
             if not math.isfinite(value):
                 continue
-            ax.axhline(value, color="crimson", lw=1.0)
-            if op in ("<", "<="):
-                ax.axhspan(value, max(high, value), color="crimson", alpha=0.08)
-            elif op in (">", ">="):
-                ax.axhspan(min(low, value), value, color="crimson", alpha=0.08)
-            ax.annotate(spec, (0, value), fontsize=7, color="crimson", va="bottom")
+            colour = "crimson" if invariant else "darkorange"
+            ax.axhline(value, color=colour, lw=1.0, ls="-" if invariant else ":")
+            if invariant and op in ("<", "<="):
+                ax.axhspan(value, max(high, value), color=colour, alpha=0.08)
+            elif invariant and op in (">", ">="):
+                ax.axhspan(min(low, value), value, color=colour, alpha=0.08)
+            if spec not in labelled:
+                labelled.add(spec)
+                ax.annotate(
+                    spec,
+                    (1.0, value),
+                    xycoords=("axes fraction", "data"),
+                    fontsize=7,
+                    color=colour,
+                    ha="right",
+                    va="bottom",
+                )
         ax.set_ylim(low, high)
         unit = scenario.signal_units.get(name, "")
         ax.set_ylabel(f"{name} [{unit}]" if unit else name)
@@ -116,7 +132,7 @@ def plot_progress(iterations: Sequence[dict[str, Any]], path: Path) -> Path:
     rho = [it["falsification"]["min_robustness"] for it in done]
     found = [it["falsification"]["counterexamples"] for it in done]
     fig, left = plt.subplots(figsize=(6.5, 3.0))
-    left.bar(ks, found, color="tab:orange", alpha=0.7, label="counterexamples")
+    left.bar(ks, found, width=0.5, color="tab:orange", alpha=0.7, label="counterexamples")
     left.set_xlabel("iteration")
     left.set_ylabel("counterexamples", color="tab:orange")
     left.set_xticks(ks)
