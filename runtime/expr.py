@@ -131,16 +131,29 @@ NUMPY = Backend(
         "atan2": np.arctan2,
         "hypot": np.hypot,
         "power": np.power,
+        "compare": lambda op, a, b: _COMPARISONS[op](np.asarray(a, dtype=float), b),
         "where": np.where,
         "logical_and": np.logical_and,
         "logical_or": np.logical_or,
         "logical_not": np.logical_not,
+        "stack": lambda xs: np.stack(np.broadcast_arrays(*xs), axis=-1),
+        "isfinite": np.isfinite,
     }
 )
 
 
-def torch_backend() -> Backend:
-    """The torch backend (imported on first use: lang/ and plain simulation never need torch)."""
+def torch_backend(temperature: float | None = None) -> Backend:
+    """The torch backend (imported on first use: lang/ and plain simulation never need torch).
+
+    Exact when `temperature` is None. With a temperature T > 0 it is smooth, for gradient-based
+    synthesis only: comparisons give a degree of truth in [0, 1] (a sigmoid), `and`/`or`/`not`
+    combine degrees (product, probabilistic sum, complement), `if c then a else b` blends
+    c * a + (1 - c) * b, `min`/`max` are soft (log-sum-exp), `clip` is a soft max of a soft min
+    and `sign` is tanh. Each blends over the width w = T * max(1, |a|, |b|) of its operands (SI,
+    w not differentiated), so a threshold such as braking's p1 gets a gradient from estimates
+    near it. Where an operand is infinite (no detection) the exact value is used, and the soft
+    formula only ever sees finite stand-ins, so no NaN reaches a gradient.
+    """
     import torch
 
     def tensor(x: Any) -> Any:
@@ -149,32 +162,103 @@ def torch_backend() -> Backend:
     def pair(fn: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
         return lambda a, b: fn(tensor(a), tensor(b))
 
-    return Backend(
+    def clip(x: Any, lo: Any, hi: Any) -> Any:
+        return torch.minimum(torch.maximum(tensor(x), tensor(lo)), tensor(hi))
+
+    ops: dict[str, Callable[..., Any]] = {
+        "asarray": tensor,
+        "abs": lambda x: torch.abs(tensor(x)),
+        "min": _reduce(pair(torch.minimum)),
+        "max": _reduce(pair(torch.maximum)),
+        "clip": clip,
+        "sign": lambda x: torch.sign(tensor(x)),
+        "sqrt": lambda x: torch.sqrt(tensor(x)),
+        "exp": lambda x: torch.exp(tensor(x)),
+        "log": lambda x: torch.log(tensor(x)),
+        "sin": lambda x: torch.sin(tensor(x)),
+        "cos": lambda x: torch.cos(tensor(x)),
+        "tan": lambda x: torch.tan(tensor(x)),
+        "atan": lambda x: torch.atan(tensor(x)),
+        "atan2": pair(torch.atan2),
+        "hypot": pair(torch.hypot),
+        "power": pair(torch.pow),
+        "compare": lambda op, a, b: _COMPARISONS[op](tensor(a), tensor(b)),
+        "where": lambda c, a, b: torch.where(tensor(c).bool(), tensor(a), tensor(b)),
+        "logical_and": pair(torch.logical_and),
+        "logical_or": pair(torch.logical_or),
+        "logical_not": lambda x: torch.logical_not(tensor(x)),
+        "stack": lambda xs: torch.stack(torch.broadcast_tensors(*(tensor(x) for x in xs)), dim=-1),
+        "isfinite": lambda x: torch.isfinite(tensor(x)),
+    }
+    if temperature is None:
+        return Backend(ops)
+    if not (math.isfinite(temperature) and temperature > 0):
+        raise ValueError(f"temperature must be a positive number, got {temperature!r}")
+
+    def guarded(soft: Callable[..., Any], hard: Callable[..., Any]) -> Callable[..., Any]:
+        """soft(...) where every operand is finite, hard(...) elsewhere; soft never sees inf."""
+
+        def op(*args: Any) -> Any:
+            args = tuple(tensor(a) for a in args)
+            finite = torch.isfinite(args[0])
+            for a in args[1:]:
+                finite = finite & torch.isfinite(a)
+            if bool(finite.all()):
+                return soft(*args)
+            safe = tuple(torch.where(finite, a, torch.zeros_like(a)) for a in args)
+            return torch.where(finite, soft(*safe), hard(*args))
+
+        return op
+
+    def width(*args: Any) -> Any:
+        scale = torch.abs(args[0].detach())
+        for a in args[1:]:
+            scale = torch.maximum(scale, torch.abs(a.detach()))
+        return temperature * torch.clamp(scale, min=1.0)
+
+    def soft_max(a: Any, b: Any) -> Any:
+        w = width(a, b)
+        return w * torch.logaddexp(a / w, b / w)
+
+    def soft_min(a: Any, b: Any) -> Any:
+        return -soft_max(-a, -b)
+
+    def degree(op: str, a: Any, b: Any) -> Any:
+        """Degree of truth of `a op b`: sigmoid of the signed margin over the width."""
+        if op in ("==", "!="):
+            return _COMPARISONS[op](a, b).to(torch.float64)
+        margin = b - a if op in ("<", "<=") else a - b
+        return torch.sigmoid(margin / width(a, b))
+
+    def blend(c: Any, a: Any, b: Any) -> Any:
+        return b + c * (a - b)
+
+    max_ = guarded(soft_max, torch.maximum)
+    min_ = guarded(soft_min, torch.minimum)
+    ops.update(
         {
-            "asarray": tensor,
-            "abs": lambda x: torch.abs(tensor(x)),
-            "min": _reduce(pair(torch.minimum)),
-            "max": _reduce(pair(torch.maximum)),
-            "clip": lambda x, lo, hi: torch.minimum(
-                torch.maximum(tensor(x), tensor(lo)), tensor(hi)
-            ),
-            "sign": lambda x: torch.sign(tensor(x)),
-            "sqrt": lambda x: torch.sqrt(tensor(x)),
-            "exp": lambda x: torch.exp(tensor(x)),
-            "log": lambda x: torch.log(tensor(x)),
-            "sin": lambda x: torch.sin(tensor(x)),
-            "cos": lambda x: torch.cos(tensor(x)),
-            "tan": lambda x: torch.tan(tensor(x)),
-            "atan": lambda x: torch.atan(tensor(x)),
-            "atan2": pair(torch.atan2),
-            "hypot": pair(torch.hypot),
-            "power": pair(torch.pow),
-            "where": lambda c, a, b: torch.where(tensor(c).bool(), tensor(a), tensor(b)),
-            "logical_and": pair(torch.logical_and),
-            "logical_or": pair(torch.logical_or),
-            "logical_not": lambda x: torch.logical_not(tensor(x)),
+            "min": _reduce(min_),
+            "max": _reduce(max_),
+            "clip": lambda x, lo, hi: min_(max_(x, lo), hi),
+            "sign": guarded(lambda x: torch.tanh(x / width(x)), torch.sign),
+            "compare": lambda op, a, b: guarded(
+                lambda x, y: degree(op, x, y),
+                lambda x, y: _COMPARISONS[op](x, y).to(torch.float64),
+            )(a, b),
+            "where": lambda c, a, b: guarded(
+                lambda x, y, z: blend(x, y, z),
+                lambda x, y, z: torch.where(x >= 0.5, y, z),
+            )(tensor(c).to(torch.float64), a, b),
+            "logical_and": lambda a, b: tensor(a).to(torch.float64) * tensor(b),
+            "logical_or": lambda a, b: _prob_or(tensor(a).to(torch.float64), tensor(b)),
+            "logical_not": lambda a: 1.0 - tensor(a).to(torch.float64),
         }
     )
+    return Backend(ops)
+
+
+def _prob_or(a: Any, b: Any) -> Any:
+    return a + b - a * b
 
 
 _ARITHMETIC = {
@@ -217,9 +301,7 @@ def evaluate(expr: Expr, env: Mapping[str, Any], backend: Backend = NUMPY) -> An
                 backend.asarray(evaluate(left, env, backend)), evaluate(right, env, backend)
             )
         case Compare(op, left, right):
-            return _COMPARISONS[op](
-                backend.asarray(evaluate(left, env, backend)), evaluate(right, env, backend)
-            )
+            return backend.compare(op, evaluate(left, env, backend), evaluate(right, env, backend))
         case Logic("and", left, right):
             return backend.logical_and(evaluate(left, env, backend), evaluate(right, env, backend))
         case Logic("or", left, right):

@@ -23,6 +23,7 @@ from cegis.runtime.sim import client
 from cegis.runtime.sim.camera import CameraSpec, Frame
 from cegis.runtime.sim.perception.base import PerceptionModule, Sensors
 from cegis.runtime.sim.world import AgentSetup, World
+from cegis.runtime.surrogate.rollout import apply_law, check_controls, control_names
 from cegis.runtime.trace import PerceptionTrace, Trace
 
 
@@ -76,6 +77,7 @@ class Episode:
         properties = {k: _scalar(evaluate(e, params)) for k, e in scenario.world.properties.items()}
         self.world: World = world_class(cid, properties, agent_setups(scenario, params))
         self.ego = self.world.ego_name
+        self.actuators = control_names(scenario)
         self.modules = [
             (binding.output, binding.module, self._module(binding.module, binding.options))
             for binding in scenario.perception
@@ -115,11 +117,12 @@ class Episode:
             if self.options.on_frame is not None and frames:
                 self.options.on_frame(next(iter(frames.values())))
             with np.errstate(all="ignore"):
-                for name, expr in scenario.controller.law:
-                    env[name] = float(evaluate(expr, env))
-                    controls[name].append(env[name])
+                values = {k: float(v) for k, v in apply_law(scenario.controller, env).items()}
+            for name, value in values.items():
+                controls[name].append(value)
+            check_controls(values, self.actuators, i * scenario.step)
             if i + 1 < steps:
-                self.world.apply({k: v if math.isfinite(v) else 0.0 for k, v in env.items()})
+                self.world.apply(values)
                 self.world.advance(scenario.step)
         return self._trace(observed, estimates, controls, gains)
 

@@ -3,7 +3,8 @@
 Episodes of the simulator (random world parameters from the scenario's distributions, random
 controller parameters uniform in their declared box, all from one seed) give transitions
 alpha(x_S(i)) -> alpha(x_S(i+1)) under the applied control u(i). For each, f_M is integrated
-over one step from alpha(x_S(i)) with u(i) held (RK4) and compared with alpha(x_S(i+1)). The
+over one step from alpha(x_S(i)) with u(i) held (the surrogate's one step, RK4: see
+cegis.runtime.surrogate.rollout) and compared with alpha(x_S(i+1)). The
 mismatch divided by the step is the disturbance w the surrogate needs in x' = f(x, u) + w.
 
 The region sampled is, by default, the safe set of phi_M: the state invariants `always P` among
@@ -34,9 +35,8 @@ from cegis.runtime.mtl.formula import (
 from cegis.runtime.mtl.formula import to_text as formula_text
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
+from cegis.runtime.surrogate.rollout import integrate
 from cegis.runtime.trace import Trace
-
-_RK4_SUBSTEPS = 4
 
 
 @dataclass(frozen=True)
@@ -163,25 +163,10 @@ def one_step_disturbance(
     """Per state, w = (x(i+1) - f_M integrated over one step from x(i)) / dt, over every
     transition (with `restrict`, only those before a trace first leaves phi_M's safe set)."""
     states = scenario.surrogate.state
-    rhs = {d.state: d.rhs for d in scenario.surrogate.dynamics}
     now, after, env = _transitions(scenario, traces, safe_set(scenario) if restrict else ())
-    dt = scenario.step
-    h = dt / _RK4_SUBSTEPS
-    x = {s: now[s].copy() for s in states}
-
-    def derivative(point: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        with np.errstate(all="ignore"):
-            return {
-                s: np.broadcast_to(evaluate(rhs[s], {**env, **point}), now[s].shape) for s in states
-            }
-
-    for _ in range(_RK4_SUBSTEPS):
-        k1 = derivative(x)
-        k2 = derivative({s: x[s] + h / 2 * k1[s] for s in states})
-        k3 = derivative({s: x[s] + h / 2 * k2[s] for s in states})
-        k4 = derivative({s: x[s] + h * k3[s] for s in states})
-        x = {s: x[s] + h / 6 * (k1[s] + 2 * k2[s] + 2 * k3[s] + k4[s]) for s in states}
-    return {s: (after[s] - x[s]) / dt for s in states}
+    with np.errstate(all="ignore"):
+        x = integrate(scenario.surrogate.dynamics, now, env, scenario.step)
+    return {s: (after[s] - x[s]) / scenario.step for s in states}
 
 
 def counted(scenario: Scenario, trace: Trace, invariants: tuple[Formula, ...]) -> int:

@@ -1,0 +1,213 @@
+"""The one surrogate rollout: the scenario's step, zero-order hold of the controls, RK4.
+
+Three users share it, so the surrogate is the same wherever it is run:
+- `cegis identify` integrates f_M over one step from each simulator transition (`integrate`);
+- the simulator episode and the surrogate apply the control law through `apply_law`, and check
+  the actuators' values with `check_controls`;
+- synthesis runs batches of closed loops x_M(i+1) = f_M(x_M(i), u(i)) + w(i), y(i) in h_M(x_M(i)),
+  u(i) = pi(p, y(i)) (`rollout`, on numpy arrays or torch tensors), and the loop replays a
+  simulator trace's own perception errors on the surrogate (`replay`).
+
+A step holds u(i) (and w(i)) for the scenario step and integrates with `RK4_SUBSTEPS` classical
+Runge-Kutta substeps; a sample is taken every step, t = 0 .. horizon, like the simulator's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.expr import NUMPY, Backend, evaluate
+from cegis.runtime.registry import registry
+from cegis.runtime.scenario import ControllerTemplate, Dynamics, Scenario
+from cegis.runtime.trace import PerceptionTrace, Trace
+
+RK4_SUBSTEPS = 4
+
+
+def apply_law(
+    template: ControllerTemplate, env: dict[str, Any], backend: Backend = NUMPY
+) -> dict[str, Any]:
+    """pi(p, y): the law's assignments in order, each written into `env` (later ones read the
+    earlier ones); returns the values assigned. `env` holds the parameters and estimates."""
+    values = {}
+    for name, expr in template.law:
+        env[name] = values[name] = evaluate(expr, env, backend)
+    return values
+
+
+def control_names(scenario: Scenario) -> tuple[str, ...]:
+    """The law's assignments that drive the ego (its actuators); every assignment if the ego's
+    kind is not registered."""
+    targets = tuple(name for name, _ in scenario.controller.law)
+    kinds = {agent.kind for agent in scenario.agents if agent.name == "ego"}
+    table = registry().agent_kinds
+    if len(kinds) != 1 or next(iter(kinds)) not in table:
+        return targets
+    actuators = {q.name for q in table[next(iter(kinds))].actuators}
+    return tuple(name for name in targets if name in actuators)
+
+
+def check_controls(values: Mapping[str, Any], names: Sequence[str], time: float) -> None:
+    """A CegisError naming the first actuator whose value is not a finite number: such a control
+    cannot be applied, and treating it as 0 would let an undefined law pass."""
+    for name in names:
+        value = float(values[name])
+        if not math.isfinite(value):
+            raise CegisError(
+                f"control {name} is {value} at t = {time:g} s: the control law must give a "
+                "finite value (check divisions and large exponents)"
+            )
+
+
+def integrate(
+    dynamics: Sequence[Dynamics],
+    state: Mapping[str, Any],
+    env: Mapping[str, Any],
+    dt: float,
+    backend: Backend = NUMPY,
+    disturbance: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """x(t + dt) from x(t) = `state` under f_M, with `env` (controls, estimates, parameters) and
+    the disturbance w (added to each state's right-hand side) held over the step."""
+    rhs = {d.state: d.rhs for d in dynamics}
+    names = tuple(rhs)
+    h = dt / RK4_SUBSTEPS
+
+    def derivative(point: Mapping[str, Any]) -> dict[str, Any]:
+        scope = {**env, **point}
+        out = {s: evaluate(rhs[s], scope, backend) for s in names}
+        if disturbance is not None:
+            out = {s: out[s] + disturbance[s] if s in disturbance else out[s] for s in names}
+        return out
+
+    x = dict(state)
+    for _ in range(RK4_SUBSTEPS):
+        k1 = derivative(x)
+        k2 = derivative({s: x[s] + h / 2 * k1[s] for s in names})
+        k3 = derivative({s: x[s] + h / 2 * k2[s] for s in names})
+        k4 = derivative({s: x[s] + h * k3[s] for s in names})
+        x = {s: x[s] + h / 6 * (k1[s] + 2 * k2[s] + 2 * k3[s] + k4[s]) for s in names}
+    return x
+
+
+#: y(i) for every perception output, from the step index and the model state x_M(i).
+Perceive = Callable[[int, Mapping[str, Any]], Mapping[str, Any]]
+#: w(i) per state (or None: nominal dynamics), from the step index.
+Disturb = Callable[[int], Mapping[str, Any] | None]
+
+
+@dataclass
+class Rollout:
+    """A batch of surrogate traces: every series shaped [..., samples] (states, perception
+    outputs, controls), and `invalid` [...]: a trace whose actuators took a non-finite value
+    (held at 0 from then on in the dynamics; its robustness is -inf)."""
+
+    signals: dict[str, Any]
+    invalid: Any
+
+
+def rollout(
+    scenario: Scenario,
+    env: Mapping[str, Any],
+    initial: Mapping[str, Any],
+    perceive: Perceive,
+    disturb: Disturb | None = None,
+    backend: Backend = NUMPY,
+    law_backend: Backend | None = None,
+    samples: int | None = None,
+    strict: bool = False,
+) -> Rollout:
+    """Closed loops of the surrogate from x_M(0) = `initial`, with controller and world
+    parameters in `env` (scalars or arrays of the batch's shape), for `samples` samples (the
+    scenario's by default). The law runs on `law_backend` (a smooth one for gradients), all
+    else on `backend`. `strict` (a single trace): a non-finite actuator value is an error."""
+    surrogate = scenario.surrogate
+    law_backend = law_backend or backend
+    controls = control_names(scenario)
+    samples = scenario.steps if samples is None else samples
+    x = dict(initial)
+    series: dict[str, list[Any]] = {}
+    invalid: Any = False
+    for i in range(samples):
+        y = perceive(i, x)
+        scope = {**env, **y}
+        u = apply_law(scenario.controller, scope, law_backend)
+        for name, value in (*x.items(), *y.items(), *u.items()):
+            series.setdefault(name, []).append(value)
+        if strict:
+            check_controls(u, controls, i * scenario.step)
+        for name in controls:
+            finite = backend.isfinite(u[name])
+            invalid = invalid | ~finite
+            scope[name] = backend.where(finite, u[name], 0.0)
+        if i + 1 == samples:
+            break
+        w = disturb(i) if disturb is not None else None
+        x = integrate(surrogate.dynamics, x, scope, scenario.step, backend, w)
+    return Rollout({k: backend.stack(v) for k, v in series.items()}, invalid)
+
+
+def replay(scenario: Scenario, trace: Trace, controller: Mapping[str, float]) -> Trace:
+    """The surrogate from x_M(0) = alpha(x_S(0)) driven by `trace`'s own perception errors:
+    for an output with an E term, y(i) = nominal(x_M(i)) + e(i), e(i) = recorded y(i) minus
+    nominal(alpha(x_S(i))) (+inf where the recorded value is inf); exact outputs come from the
+    surrogate state; nominal dynamics; `controller` (SI) in the law. phi_M can be monitored on
+    the result, which has the recorded trace's length."""
+    surrogate = scenario.surrogate
+    n = trace.length
+    for state in surrogate.state:
+        if state not in trace.signals:
+            raise CegisError(f"the trace has no signal {state!r} (alpha of the surrogate)")
+    params = {k: float(v) for k, v in trace.params.items() if not isinstance(v, str)}
+    recorded_state = {s: np.asarray(trace.signals[s], dtype=float) for s in surrogate.state}
+    errors: dict[str, np.ndarray] = {}
+    for relation in surrogate.perceive:
+        if relation.error_inputs is None:
+            continue
+        if relation.output not in trace.perception:
+            raise CegisError(f"the trace has no perception output {relation.output!r}")
+        recorded = np.asarray(trace.perception[relation.output].values, dtype=float)
+        with np.errstate(all="ignore"):
+            nominal = np.broadcast_to(
+                evaluate(relation.nominal, {**params, **recorded_state}), (n,)
+            )
+            errors[relation.output] = np.where(recorded == math.inf, math.inf, recorded - nominal)
+
+    def perceive(i: int, x: Mapping[str, Any]) -> dict[str, Any]:
+        scope = {**params, **x}
+        out = {}
+        for relation in surrogate.perceive:
+            value = evaluate(relation.nominal, scope)
+            if relation.output in errors:
+                value = value + errors[relation.output][i]
+            out[relation.output] = float(value)
+        return out
+
+    gains = {**scenario.controller.initial(), **controller}
+    initial = {s: float(recorded_state[s][0]) for s in surrogate.state}
+    with np.errstate(all="ignore"):
+        result = rollout(scenario, {**params, **gains}, initial, perceive, samples=n, strict=True)
+    signals = {s: np.asarray(result.signals[s], dtype=float) for s in surrogate.state}
+    perception = {
+        r.output: PerceptionTrace(
+            r.truth,
+            np.asarray(result.signals[r.output], dtype=float),
+            signals[r.truth] if r.truth in signals else np.full(n, math.nan),
+        )
+        for r in surrogate.perceive
+    }
+    law = [name for name, _ in scenario.controller.law]
+    return Trace(
+        dt=scenario.step,
+        signals=signals,
+        perception=perception,
+        controls={k: np.asarray(result.signals[k], dtype=float) for k in law},
+        params=dict(trace.params),
+        controller=dict(gains),
+    )
