@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "identify": ("identify", "measure how well the surrogate dynamics match the simulator"),
     "train-perception": ("train_perception", "train a perception network on rendered frames"),
     "falsify": ("falsify", "search the parameter space for counterexamples of a controller"),
+    "synth": ("synth", "synthesize controller parameters robust to the perception error model"),
     "lsp": ("lsp", "run the language server for .scn and .mtl files over stdio"),
 }
 

@@ -317,6 +317,13 @@ class _Builder(Transformer):
 
     model_require = require_decl
 
+    def perception_setting(self, meta, children):
+        """`perception step`: the key is a reserved word, so the grammar names it apart."""
+        return self.setting(meta, [_word("perception", meta), children[0]])
+
+    def step_value(self, meta, children):
+        return _word("step", meta)
+
     def setting(self, meta, children):
         key, value = children
         if isinstance(value, Token):
@@ -346,3 +353,10 @@ class _Builder(Transformer):
 
     def _head(self, meta: Any, keyword: str) -> Span:
         return Span(self.file, meta.line, meta.column, meta.line, meta.column + len(keyword))
+
+
+def _word(text: str, meta: Any) -> Token:
+    """A NAME token for a reserved word used as a setting key or value, where it starts."""
+    token = Token("NAME", text, line=meta.line, column=meta.column)
+    token.end_line, token.end_column = meta.line, meta.column + len(text)
+    return token

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from cegis.diagnostics import CegisError
@@ -260,9 +260,42 @@ class FalsifySettings:
 
 @dataclass(frozen=True)
 class SynthesizeSettings:
-    restarts: int = 8
-    steps: int = 200
-    seed: int = 0
+    """The `synthesize` line (docs/synthesis.md): the adversary, the rule that picks p, budgets.
+
+    String choices and numeric ranges are declared in each field's metadata, for lint and for
+    `check_settings`.
+    """
+
+    perception: str = field(default="episode", metadata={"choices": ("episode", "step")})
+    disturbance: str = field(
+        default="nominal", metadata={"choices": ("nominal", "worst", "random")}
+    )
+    select: str = field(default="nearest", metadata={"choices": ("nearest", "robust")})
+    margin: float = field(default=0.01, metadata={"min": 0.0, "max": 1e6})
+    restarts: int = field(default=8, metadata={"min": 1, "max": 256})
+    steps: int = field(default=60, metadata={"min": 1, "max": 100_000})
+    iterations: int = field(default=8, metadata={"min": 1, "max": 1000})
+    attack: int = field(default=256, metadata={"min": 1, "max": 100_000})
+    attack_steps: int = field(default=5, metadata={"min": 0, "max": 10_000})
+    checks: int = field(default=10_000, metadata={"min": 0, "max": 1_000_000})
+    temperature: float = field(default=0.05, metadata={"min": 1e-6, "max": 100.0})
+    seed: int = field(default=0, metadata={"min": 0, "max": 2**63 - 1})
+
+
+def check_settings(settings: object) -> None:
+    """A CegisError for a field outside the choices or range its metadata declares (settings
+    built in Python; lint checks the ones written in a scenario file with their positions)."""
+    kind = type(settings).__name__
+    for f in fields(settings):  # type: ignore[arg-type]
+        value = getattr(settings, f.name)
+        choices = f.metadata.get("choices")
+        if choices is not None and value not in choices:
+            raise CegisError(
+                f"{kind}: {f.name} {value!r} is not one of {', '.join(map(str, choices))}"
+            )
+        low, high = f.metadata.get("min"), f.metadata.get("max")
+        if low is not None and not (isinstance(value, int | float) and low <= value <= high):
+            raise CegisError(f"{kind}: {f.name} {value!r} is outside [{low:g}, {high:g}]")
 
 
 @dataclass(frozen=True)

@@ -15,14 +15,30 @@ Runge-Kutta substeps; a sample is taken every step, t = 0 .. horizon, like the s
 from __future__ import annotations
 
 import math
+from collections import ChainMap
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.expr import NUMPY, Backend, evaluate
+from cegis.runtime.expr import (
+    NUMPY,
+    Backend,
+    Binary,
+    Call,
+    Compare,
+    Expr,
+    IfElse,
+    Logic,
+    Name,
+    Num,
+    Unary,
+    evaluate,
+    free_names,
+)
 from cegis.runtime.registry import registry
 from cegis.runtime.scenario import ControllerTemplate, Dynamics, Scenario
 from cegis.runtime.trace import PerceptionTrace, Trace
@@ -75,13 +91,14 @@ def integrate(
 ) -> dict[str, Any]:
     """x(t + dt) from x(t) = `state` under f_M, with `env` (controls, estimates, parameters) and
     the disturbance w (added to each state's right-hand side) held over the step."""
-    rhs = {d.state: d.rhs for d in dynamics}
-    names = tuple(rhs)
+    held, rhs = _held_apart(tuple(dynamics), frozenset(state))
+    base = ChainMap({key: evaluate(expr, env, backend) for key, expr in held}, env)
+    names = tuple(name for name, _ in rhs)
     h = dt / RK4_SUBSTEPS
 
     def derivative(point: Mapping[str, Any]) -> dict[str, Any]:
-        scope = {**env, **point}
-        out = {s: evaluate(rhs[s], scope, backend) for s in names}
+        scope = base.new_child(point)
+        out = {name: evaluate(expr, scope, backend) for name, expr in rhs}
         if disturbance is not None:
             out = {s: out[s] + disturbance[s] if s in disturbance else out[s] for s in names}
         return out
@@ -94,6 +111,40 @@ def integrate(
         k4 = derivative({s: x[s] + h * k3[s] for s in names})
         x = {s: x[s] + h / 6 * (k1[s] + 2 * k2[s] + 2 * k3[s] + k4[s]) for s in names}
     return x
+
+
+@cache
+def _held_apart(
+    dynamics: tuple[Dynamics, ...], states: frozenset[str]
+) -> tuple[tuple[tuple[str, Expr], ...], tuple[tuple[str, Expr], ...]]:
+    """The right-hand sides with each largest subexpression that reads no state replaced by a
+    name ("held 0", ...), and those subexpressions: they are evaluated once per step, since
+    everything but the state is held over it (same operations on the same values, fewer)."""
+    held: list[tuple[str, Expr]] = []
+
+    def split(expr: Expr) -> Expr:
+        if not free_names(expr) & states:
+            if isinstance(expr, Num | Name):
+                return expr
+            held.append((f"held {len(held)}", expr))
+            return Name(held[-1][0])
+        match expr:
+            case Unary(op, arg):
+                return Unary(op, split(arg))
+            case Binary(op, left, right):
+                return Binary(op, split(left), split(right))
+            case Compare(op, left, right):
+                return Compare(op, split(left), split(right))
+            case Logic(op, left, right):
+                return Logic(op, split(left), split(right))
+            case Call(fn, args):
+                return Call(fn, tuple(split(a) for a in args))
+            case IfElse(cond, then, otherwise):
+                return IfElse(split(cond), split(then), split(otherwise))
+        return expr
+
+    rhs = tuple((d.state, split(d.rhs)) for d in dynamics)
+    return tuple(held), rhs
 
 
 #: y(i) for every perception output, from the step index and the model state x_M(i).

@@ -1,0 +1,112 @@
+"""`cegis synth SCENARIO --out DIR`: robust controller synthesis on the surrogate model.
+
+Finds controller parameters for which every closed loop of the surrogate the attack can find
+satisfies phi_M (the surrogate's `require`), against the perception error model of --model
+(without one, exact perception: the paper's h*_M). Writes DIR/synthesis.json (docs/synthesis.md).
+Exit 0: success, 1: failure (no p reaches the margin; the best one found is reported), 2: bad
+input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from cegis.diagnostics import CegisError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", metavar="SCENARIO", help="the .scn file")
+    parser.add_argument(
+        "--model",
+        metavar="MODEL.json",
+        help="the learned perception error model (default: exact perception, E = {0})",
+    )
+    parser.add_argument(
+        "--controller",
+        metavar="p1=V,p2=V",
+        default="",
+        help="the current controller in declared units (default: the template's initial "
+        "values); the first restart, and the reference of `select nearest`",
+    )
+    parser.add_argument(
+        "--seed", type=int, help="seed of every random choice (default: the scenario's)"
+    )
+    parser.add_argument("--out", metavar="DIR", required=True, help="folder for synthesis.json")
+
+
+def run(args: argparse.Namespace) -> int:
+    from cegis.commands.values import parse_controller
+    from cegis.lang import load
+    from cegis.runtime.surrogate.error_model import load as load_model
+    from cegis.runtime.synthesis.search import synthesize
+
+    if not Path(args.scenario).is_file():
+        raise CegisError(f"{args.scenario}: no such scenario file")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CegisError(f"--out {out}: exists and is not a folder")
+    if args.seed is not None and args.seed < 0:
+        raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
+    scenario = load(args.scenario)
+    model = load_model(args.model) if args.model else None
+    controller = parse_controller(scenario, [args.controller] if args.controller else [])
+    progress = _Progress(scenario.synthesize.iterations)
+    try:
+        result = synthesize(scenario, model, controller, seed=args.seed, progress=progress)
+    finally:
+        progress.close()
+    record = result.to_json(scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "synthesis.json"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
+    tmp.replace(path)
+    _print(record, path)
+    return 0 if result.success else 1
+
+
+def _print(record: dict[str, Any], path: Path) -> None:
+    controller = ", ".join(f"{k} = {v:g}" for k, v in record["controller"].items())
+    print(f"{record['status']}: {controller}")
+    print(f"  {record['reason']}")
+    print(
+        f"  {record['inner_iterations']} inner iterations, {record['scenarios']['attacked']} "
+        f"scenarios attacked, {record['scenarios']['checked']} checked, {record['time_s']:.1f} s"
+    )
+    print(f"wrote {path}")
+    sys.stdout.flush()
+
+
+class _Progress:
+    """A rich bar on a terminal (stderr), a plain line per inner iteration otherwise."""
+
+    def __init__(self, total: int) -> None:
+        self._bar = None
+        if sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+            self._bar = Progress(
+                TextColumn("synth"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[status]}"),
+                console=Console(stderr=True),
+            )
+            self._task = self._bar.add_task("synth", total=total, status="")
+            self._bar.start()
+
+    def __call__(self, phase: str, done: int, total: int, best: float) -> None:
+        status = f"{phase}: worst-case robustness {best:.4g}"
+        if self._bar is not None:
+            self._bar.update(self._task, completed=done, status=status)
+        else:
+            print(f"synth: inner iteration {done}/{total}, {status}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()

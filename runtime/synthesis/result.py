@@ -1,0 +1,113 @@
+"""The synthesis record: what `synthesize` returns and `cegis synth` writes as synthesis.json."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cegis.runtime.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class WorstCase:
+    """The scenario that sets a controller's worst robustness: its initial state (SI), the
+    parameters of X_M^0 it came from, how it was found, and a summary per perceived output of
+    the errors the adversary chose along the trace (and of the pushes, if any)."""
+
+    initial_state: dict[str, float]
+    params: dict[str, float]
+    origin: str
+    perception: dict[str, dict[str, Any]]
+    disturbance: dict[str, dict[str, float]] | None
+    spec: str  # the spec with the lowest robustness there
+
+    def to_json(self, scenario: Scenario) -> dict[str, Any]:
+        units = scenario.surrogate.units
+        return {
+            "initial_state": {
+                k: {"value": _number(v), "unit": units.get(k, "")}
+                for k, v in self.initial_state.items()
+            },
+            "params": {k: _number(scenario.params[k].to_unit(v)) for k, v in self.params.items()},
+            "origin": self.origin,
+            "spec": self.spec,
+            "perception": self.perception,
+            "disturbance": self.disturbance,
+        }
+
+
+@dataclass(frozen=True)
+class SynthesisResult:
+    """Algorithm 1's control synthesis: `status` "success" (a p whose worst case found reaches
+    the margin) or "failure" (none does: `controller` is then the best p found). Robustness
+    values are exact, per spec of phi_M and `robustness` overall (their minimum)."""
+
+    status: str
+    reason: str
+    controller: dict[str, float]  # SI
+    robustness: float
+    spec_robustness: dict[str, float]
+    worst_case: WorstCase
+    objective: dict[str, Any]
+    disturbance: str
+    perception: str
+    inner_iterations: int
+    scenarios: dict[str, int]
+    seed: int
+    time_s: float
+    history: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def to_json(self, scenario: Scenario) -> dict[str, Any]:
+        """The synthesis.json record; values in the declared units of the scenario, infinite
+        robustness as the strings "inf" and "-inf"."""
+        params = {p.name: p for p in scenario.controller.params}
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "controller": {
+                name: _number(value / params[name].scale) for name, value in self.controller.items()
+            },
+            "robustness": {
+                "overall": _number(self.robustness),
+                "specs": {k: _number(v) for k, v in self.spec_robustness.items()},
+            },
+            "worst_case": self.worst_case.to_json(scenario),
+            "objective": self.objective,
+            "disturbance": self.disturbance,
+            "perception": self.perception,
+            "inner_iterations": self.inner_iterations,
+            "scenarios": self.scenarios,
+            "seed": self.seed,
+            "time_s": round(self.time_s, 3),
+        }
+
+
+def _number(value: float) -> float | str:
+    value = float(value)
+    if math.isnan(value):
+        return "nan"
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return value
+
+
+def summary(values: np.ndarray) -> dict[str, Any]:
+    """min, max and mean of the finite values of a series, and how many were +inf."""
+    finite = values[np.isfinite(values)]
+    out: dict[str, Any] = {"inf_steps": int(np.sum(values == math.inf))}
+    if finite.size:
+        out.update(
+            {
+                "min": float(finite.min()),
+                "max": float(finite.max()),
+                "mean": float(finite.mean()),
+            }
+        )
+    return out

@@ -1,0 +1,284 @@
+"""Robust controller synthesis on the surrogate (the paper's Section IV-A, docs/synthesis.md).
+
+An inner CEGIS: gradient-based search with random restarts optimises p against a finite set of
+scenarios; the attack looks for each candidate's worst scenario; the worst found join the set;
+repeat until no attack finds a scenario its candidate's set did not know (or the budget ends).
+A declared rule then picks one p among the candidates the attack judged, a soundness check on
+fresh scenarios (their own seed) confirms it, and every reported robustness is exact.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.expr import evaluate
+from cegis.runtime.scenario import Scenario, SynthesizeSettings, check_settings
+from cegis.runtime.surrogate.error_model import ErrorModel
+from cegis.runtime.synthesis import closed_loop
+from cegis.runtime.synthesis.attack import Attack, Found, judge, merge, pairs
+from cegis.runtime.synthesis.optimize import Rule, refine, screen
+from cegis.runtime.synthesis.problem import Problem, compile_problem
+from cegis.runtime.synthesis.result import SynthesisResult, WorstCase, summary
+from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
+
+#: Progress callback: (phase, done, total, best robustness so far).
+Progress = Callable[[str, int, int, float], None]
+
+#: A scenario is new to a candidate when the attack goes below its set's value by this much.
+NEW = 1e-9
+
+
+@dataclass
+class _Candidate:
+    """A restart's p (in the unit cube of the controller box) once attacked, and the worst
+    found against it: on the scenario set, by the attack, by the soundness check."""
+
+    unit: np.ndarray
+    found: Found
+
+    @property
+    def worst(self) -> float:
+        return float(self.found.overall[0])
+
+
+def synthesize(
+    scenario: Scenario,
+    model: ErrorModel | None,
+    controller: Mapping[str, float],
+    settings: SynthesizeSettings | None = None,
+    seed: int | None = None,
+    progress: Progress | None = None,
+) -> SynthesisResult:
+    """Controller parameters p (SI) for which every closed loop of the surrogate the attack can
+    find satisfies phi_M with robustness at least the margin; `controller` is the current one
+    (the `nearest` rule's reference and the first restart). Failure reports the best p found."""
+    with _one_thread():
+        return _synthesize(scenario, model, controller, settings, seed, progress)
+
+
+@contextmanager
+def _one_thread() -> Iterator[None]:
+    """torch on one thread: its operations here are small and many, and a second thread only
+    adds synchronisation (measured: twice as slow on two cores)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+def _synthesize(
+    scenario: Scenario,
+    model: ErrorModel | None,
+    controller: Mapping[str, float],
+    settings: SynthesizeSettings | None,
+    seed: int | None,
+    progress: Progress | None,
+) -> SynthesisResult:
+    started = time.monotonic()
+    settings = settings or scenario.synthesize
+    check_settings(settings)
+    seed = settings.seed if seed is None else seed
+    if not isinstance(seed, int) or seed < 0:
+        raise CegisError(f"the synthesis seed must be a whole number >= 0, not {seed!r}")
+    problem = compile_problem(scenario, model, settings)
+    current = _current(problem, controller)
+    search_seq, attack_seq, check_seq = np.random.SeedSequence(seed).spawn(3)
+    rng = np.random.default_rng(search_seq)
+    attack_rng = np.random.default_rng(attack_seq)
+    check_rng = np.random.default_rng(check_seq)
+    attack = Attack(problem, rng)
+    report = progress or (lambda *_: None)
+    rule = Rule(problem, current)
+
+    kept = Scenarios.concat([attack.structured, random(problem, 32, rng, "random (search)")])
+    units = screen(problem, rule, current, kept, rng)
+    archive: list[_Candidate] = []
+    iterations = checked = attacked = 0
+    verdict: str | None = None
+    for iterations in range(1, settings.iterations + 1):
+        verdict = None
+        units = refine(problem, rule, units, kept)
+        on_set = judge(pairs(problem, problem.to_box(units), kept), kept)
+        found = attack(problem.to_box(units), attack_rng, None)
+        attacked += found.tried
+        first = len(archive)
+        archive += [
+            _Candidate(units[r].copy(), merge(on_set.row(r), found.row(r)))
+            for r in range(len(units))
+        ]
+        new = [r for r in range(len(units)) if found.overall[r] < on_set.overall[r] - NEW]
+        if new:
+            kept = Scenarios.concat([kept, found.worst.take(new)])
+        chosen = _select(rule, archive)
+        best = archive[chosen]
+        report("search", iterations, settings.iterations, best.worst)
+        if chosen - first in new:
+            continue  # the set did not know the chosen candidate's worst case yet
+        if best.worst < settings.margin:
+            verdict = "margin"
+            break
+        fresh = Scenarios.concat(
+            [attack.structured, random(problem, settings.checks, check_rng, "check")]
+        )
+        check = judge(pairs(problem, problem.to_box(best.unit[None]), fresh), fresh)
+        checked += len(fresh)
+        report("check", iterations, settings.iterations, float(check.overall[0]))
+        best.found = merge(best.found, check)
+        verdict = "success" if best.worst >= settings.margin else "check"
+        if verdict == "success":
+            break
+        kept = Scenarios.concat([kept, check.worst])
+    if verdict != "success":
+        best = archive[_select(rule, archive)]
+    return _result(
+        problem,
+        rule,
+        best,
+        verdict,
+        iterations,
+        {"kept": len(kept), "attacked": attacked, "checked": checked},
+        seed,
+        time.monotonic() - started,
+        attack,
+    )
+
+
+def _current(problem: Problem, controller: Mapping[str, float]) -> np.ndarray:
+    values = {p.name: p.initial for p in problem.controller}
+    for name, value in controller.items():
+        if name not in values:
+            known = ", ".join(values)
+            raise CegisError(
+                f"controller {problem.scenario.controller.name} has no {name!r} ({known})"
+            )
+        values[name] = float(value)
+    return np.array([p.check(values[p.name]) for p in problem.controller])
+
+
+def _select(rule: Rule, archive: list[_Candidate]) -> int:
+    """The index of the candidate the rule picks among those the attack judged."""
+    units = np.array([c.unit for c in archive])
+    worst = np.array([c.worst for c in archive])
+    return int(np.argmax(rule.merit(units, worst)))
+
+
+def _result(problem, rule, best, verdict, iterations, counts, seed, elapsed, attack):
+    settings = problem.settings
+    p = problem.to_box(best.unit)
+    controller = {c.name: float(v) for c, v in zip(problem.controller, p, strict=True)}
+    worst_scenario = best.found.worst
+    specs = {s.name: float(v) for s, v in zip(problem.specs, best.found.robustness[0], strict=True)}
+    overall = best.worst
+    shown = ", ".join(f"{c.name} = {c.show(v)}" for c, v in zip(problem.controller, p, strict=True))
+    weakest = min(specs, key=specs.get)
+    if verdict == "success":
+        status = "success"
+        reason = (
+            f"{shown} keeps phi_M with robustness >= {overall:.4g} (margin {settings.margin:g}) "
+            f"on every scenario tried, {counts['checked']} fresh ones included"
+        )
+    else:
+        status = "failure"
+        if verdict is None:
+            why = f"the budget ({settings.iterations} inner iterations) ended before the attack "
+            why += "stopped finding new worst cases"
+        elif verdict == "margin":
+            why = f"no controller reaches the margin {settings.margin:g}"
+        else:
+            why = "the soundness check found a violation the attack had missed, and the budget "
+            why += f"({settings.iterations} inner iterations) ended"
+        reason = (
+            f"{why}: the best found, {shown}, has worst-case robustness {overall:.4g} "
+            f"({weakest} {specs[weakest]:.4g})"
+        )
+        cause = _disturbance_cause(problem, p, attack)
+        if cause:
+            reason += "; " + cause
+    objective = {"select": settings.select, "margin": settings.margin}
+    if settings.select == "nearest":
+        objective["reference"] = {
+            c.name: float(v) / c.scale
+            for c, v in zip(problem.controller, problem.to_box(rule.reference), strict=True)
+        }
+    return SynthesisResult(
+        status=status,
+        reason=reason,
+        controller=controller,
+        robustness=overall,
+        spec_robustness=specs,
+        worst_case=describe(problem, p, worst_scenario, weakest),
+        objective=objective,
+        disturbance=settings.disturbance,
+        perception=settings.perception,
+        inner_iterations=iterations,
+        scenarios=counts,
+        seed=seed,
+        time_s=elapsed,
+    )
+
+
+def _disturbance_cause(problem: Problem, p: np.ndarray, attack: Attack) -> str:
+    """Under `disturbance worst`: whether the declared boxes alone (exact perception, constant
+    pushes at the box ends) already violate phi_M for the best p found."""
+    if problem.settings.disturbance != "worst":
+        return ""
+    exact = Problem(**{**problem.__dict__, "models": {}})
+    pushes = structured(exact, np.random.default_rng(0))
+    rho = pairs(exact, p[None], pushes)[0]
+    worst = rho.min(-1)
+    i = int(np.argmin(worst))
+    if worst[i] >= problem.settings.margin:
+        return ""
+    boxes = ", ".join(f"{s}' [{lo:g}, {hi:g}]" for s, (lo, hi) in problem.disturbance.items())
+    return (
+        f"phi_M is unsatisfiable under `disturbance worst`: the declared boxes ({boxes}) alone, "
+        f"with exact perception, give robustness {worst[i]:.4g} ({pushes.origin[i]})"
+    )
+
+
+def describe(problem: Problem, p: np.ndarray, scenario: Scenarios, spec: str) -> WorstCase:
+    """The worst case in words and numbers: initial state, errors chosen per output, pushes."""
+    arrays = closed_loop._arrays(scenario)
+    with np.errstate(all="ignore"):
+        signals, _ = closed_loop.closed_loop(problem, p[None], arrays, closed_loop.NUMPY)
+    surrogate = problem.scenario.surrogate
+    states = {s: signals[s][0] for s in surrogate.state}
+    perception = {}
+    for relation in surrogate.perceive:
+        if relation.output not in problem.models:
+            continue
+        with np.errstate(all="ignore"):
+            nominal = np.broadcast_to(
+                evaluate(relation.nominal, states), states[surrogate.state[0]].shape
+            )
+            errors = np.where(
+                signals[relation.output][0] == math.inf,
+                math.inf,
+                signals[relation.output][0] - nominal,
+            )
+        perception[relation.output] = {"error": summary(errors)}
+    params = closed_loop._params(problem, scenario.start, scenario.options, False)
+    disturbance = None
+    if scenario.push is not None:
+        disturbance = {}
+        for j, (s, (lo, hi)) in enumerate(problem.disturbance.items()):
+            w = lo + scenario.push[0, :, j] * (hi - lo)
+            disturbance[s] = {"min": float(w.min()), "max": float(w.max()), "mean": float(w.mean())}
+    return WorstCase(
+        initial_state={s: float(v[0]) for s, v in states.items()},
+        params={k: float(np.asarray(v).reshape(-1)[0]) for k, v in params.items()},
+        origin=scenario.origin[0],
+        perception=perception,
+        disturbance=disturbance,
+        spec=spec,
+    )
