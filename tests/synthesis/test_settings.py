@@ -1,0 +1,56 @@
+"""The `synthesize` settings: declared choices and ranges, checked; the new keys in a scenario."""
+
+import dataclasses
+
+import pytest
+from synth_helpers import toy
+
+from cegis.diagnostics import CegisError
+from cegis.runtime.scenario import SynthesizeSettings, check_settings
+from cegis.runtime.synthesis.search import synthesize
+
+
+def test_every_setting_declares_its_choices_or_range():
+    for f in dataclasses.fields(SynthesizeSettings):
+        if isinstance(f.default, str):
+            assert f.default in f.metadata["choices"], f.name
+        else:
+            assert f.metadata["min"] <= f.default <= f.metadata["max"], f.name
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"perception": "sideways"}, "perception 'sideways' is not one of episode, step"),
+        ({"disturbance": "some"}, "disturbance 'some' is not one of nominal, worst, random"),
+        ({"select": "best"}, "select 'best' is not one of nearest, robust"),
+        ({"margin": -1.0}, "margin -1.0 is outside"),
+        ({"restarts": 0}, "restarts 0 is outside"),
+        ({"temperature": float("nan")}, "temperature nan is outside"),
+    ],
+)
+def test_values_outside_the_declaration_are_refused(change, message):
+    settings = dataclasses.replace(SynthesizeSettings(), **change)
+    with pytest.raises(CegisError, match=message):
+        check_settings(settings)
+    with pytest.raises(CegisError, match=message):
+        synthesize(toy(), None, {}, settings)
+
+
+def test_the_synthesize_line_takes_the_new_keys(tmp_path):
+    line = (
+        "synthesize restarts 4, steps 20, iterations 6, attack 32, attack_steps 2, checks 2000, "
+        "seed 0"
+    )
+    scenario = toy(
+        tmp_path,
+        {line: "synthesize perception step, disturbance worst, select robust, margin 0.05, seed 3"},
+    )
+    s = scenario.synthesize
+    assert (s.perception, s.disturbance, s.select, s.margin, s.seed) == (
+        "step",
+        "worst",
+        "robust",
+        0.05,
+        3,
+    )
