@@ -23,16 +23,15 @@ Array = Any  # numpy array or torch tensor
 
 def exact(problem: Problem, controllers: np.ndarray, scenarios: Scenarios) -> np.ndarray:
     """Exact robustness [B, K] of each spec of phi_M for controller row b (SI) on scenario b."""
-    arrays = _arrays(scenarios)
     with np.errstate(all="ignore"):
-        signals, invalid = closed_loop(problem, controllers, arrays, NUMPY)
+        signals, invalid = closed_loop(problem, controllers, arrays(scenarios), NUMPY)
     table = {k: torch.from_numpy(np.ascontiguousarray(v, dtype=float)) for k, v in signals.items()}
     return monitor(problem, table, torch.from_numpy(np.asarray(invalid)), None).numpy()
 
 
 def tensors(scenarios: Scenarios) -> dict[str, Any]:
     """The scenarios' choices as torch tensors (float64; options stay integer indices)."""
-    out = _arrays(scenarios)
+    out = arrays(scenarios)
     convert = lambda v: torch.as_tensor(v)  # noqa: E731
     return {
         "start": convert(out["start"]).to(torch.float64),
@@ -44,7 +43,8 @@ def tensors(scenarios: Scenarios) -> dict[str, Any]:
     }
 
 
-def _arrays(scenarios: Scenarios) -> dict[str, Any]:
+def arrays(scenarios: Scenarios) -> dict[str, Any]:
+    """The scenarios' choices as the mapping `closed_loop` reads (numpy arrays)."""
     return {
         "start": scenarios.start,
         "options": scenarios.options,
@@ -69,7 +69,7 @@ def closed_loop(
     surrogate = scenario.surrogate
     start = arrays["start"]
     batch = start.shape[0]
-    params = _params(problem, start, arrays["options"], torch_mode)
+    params = params_of(problem, start, arrays["options"], torch_mode)
     env = dict(params)
     for j, p in enumerate(problem.controller):
         env[p.name] = controllers[:, j]
@@ -120,7 +120,8 @@ def monitor(
     return torch.stack(out, -1)
 
 
-def _params(problem: Problem, start: Array, options: Array, torch_mode: bool) -> dict[str, Array]:
+def params_of(problem: Problem, start: Array, options: Array, torch_mode: bool) -> dict[str, Array]:
+    """The parameters of X_M^0 (SI) at the scenarios' start points and option indices."""
     low, high = problem.support()
     if torch_mode:
         low, high = torch.as_tensor(low), torch.as_tensor(high)

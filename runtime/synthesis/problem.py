@@ -21,7 +21,6 @@ from cegis.runtime.expr import free_names
 from cegis.runtime.mtl.formula import Spec
 from cegis.runtime.scenario import (
     ControllerParam,
-    Normal,
     Options,
     Param,
     Scenario,
@@ -74,8 +73,8 @@ class Problem:
 
     def support(self) -> tuple[np.ndarray, np.ndarray]:
         """[low], [high] of the continuous parameters of X_M^0 (SI)."""
-        low = np.array([_support(p)[0] for p in self.continuous])
-        high = np.array([_support(p)[1] for p in self.continuous])
+        low = np.array([p.distribution.low for p in self.continuous])  # type: ignore[union-attr]
+        high = np.array([p.distribution.high for p in self.continuous])  # type: ignore[union-attr]
         return low, high
 
 
@@ -133,10 +132,3 @@ def _models(scenario: Scenario, model: ErrorModel | None) -> dict[str, OutputMod
         if output.clusters or output.miss_regions:
             out[name] = output
     return out
-
-
-def _support(param: Param) -> tuple[float, float]:
-    d = param.distribution
-    if isinstance(d, Normal):
-        return d.low, d.high
-    return d.low, d.high  # type: ignore[union-attr]

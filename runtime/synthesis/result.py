@@ -8,7 +8,11 @@ from typing import Any
 
 import numpy as np
 
+from cegis.runtime.expr import NUMPY, evaluate
 from cegis.runtime.scenario import Scenario
+from cegis.runtime.synthesis import closed_loop
+from cegis.runtime.synthesis.problem import Problem
+from cegis.runtime.synthesis.scenarios import Scenarios
 
 
 @dataclass(frozen=True)
@@ -111,3 +115,41 @@ def summary(values: np.ndarray) -> dict[str, Any]:
             }
         )
     return out
+
+
+def describe(problem: Problem, p: np.ndarray, scenario: Scenarios, spec: str) -> WorstCase:
+    """The worst case in words and numbers: initial state, errors chosen per output, pushes."""
+    arrays = closed_loop.arrays(scenario)
+    with np.errstate(all="ignore"):
+        signals, _ = closed_loop.closed_loop(problem, p[None], arrays, NUMPY)
+    surrogate = problem.scenario.surrogate
+    states = {s: signals[s][0] for s in surrogate.state}
+    perception = {}
+    for relation in surrogate.perceive:
+        if relation.output not in problem.models:
+            continue
+        with np.errstate(all="ignore"):
+            nominal = np.broadcast_to(
+                evaluate(relation.nominal, states), states[surrogate.state[0]].shape
+            )
+            errors = np.where(
+                signals[relation.output][0] == math.inf,
+                math.inf,
+                signals[relation.output][0] - nominal,
+            )
+        perception[relation.output] = {"error": summary(errors)}
+    params = closed_loop.params_of(problem, scenario.start, scenario.options, False)
+    disturbance = None
+    if scenario.push is not None:
+        disturbance = {}
+        for j, (s, (lo, hi)) in enumerate(problem.disturbance.items()):
+            w = lo + scenario.push[0, :, j] * (hi - lo)
+            disturbance[s] = {"min": float(w.min()), "max": float(w.max()), "mean": float(w.mean())}
+    return WorstCase(
+        initial_state={s: float(v[0]) for s, v in states.items()},
+        params={k: float(np.asarray(v).reshape(-1)[0]) for k, v in params.items()},
+        origin=scenario.origin[0],
+        perception=perception,
+        disturbance=disturbance,
+        spec=spec,
+    )

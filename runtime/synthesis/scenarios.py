@@ -131,10 +131,16 @@ def structured(problem: Problem, rng: np.random.Generator) -> Scenarios:
     options = _option_grid(problem)
     pushes: list[tuple[str, np.ndarray | None]] = [("", None)]
     if problem.settings.disturbance == "worst":
-        n = len(problem.disturbance)
+        names = list(problem.disturbance)
         pushes = [
-            (", push " + "".join("+" if s else "-" for s in signs), np.array(signs, dtype=float))
-            for signs in itertools.product((0, 1), repeat=n)
+            (
+                ", pushes "
+                + ", ".join(
+                    f"{s}' {'high' if e else 'low'}" for s, e in zip(names, ends, strict=True)
+                ),
+                np.array(ends, dtype=float),
+            )
+            for ends in itertools.product((0, 1), repeat=len(names))
         ]
     parts = []
     for (name, position, miss, reverse), (push_name, push) in itertools.product(

@@ -9,7 +9,7 @@ fresh scenarios (their own seed) confirms it, and every reported robustness is e
 
 from __future__ import annotations
 
-import math
+import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
@@ -19,14 +19,12 @@ import numpy as np
 import torch
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.expr import evaluate
 from cegis.runtime.scenario import Scenario, SynthesizeSettings, check_settings
 from cegis.runtime.surrogate.error_model import ErrorModel
-from cegis.runtime.synthesis import closed_loop
 from cegis.runtime.synthesis.attack import Attack, Found, judge, merge, pairs
 from cegis.runtime.synthesis.optimize import Rule, refine, screen
 from cegis.runtime.synthesis.problem import Problem, compile_problem
-from cegis.runtime.synthesis.result import SynthesisResult, WorstCase, summary
+from cegis.runtime.synthesis.result import SynthesisResult, describe
 from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
 
 #: Progress callback: (phase, done, total, best robustness so far).
@@ -149,7 +147,7 @@ def _synthesize(
         {"kept": len(kept), "attacked": attacked, "checked": checked},
         seed,
         time.monotonic() - started,
-        attack,
+        archive,
     )
 
 
@@ -172,7 +170,18 @@ def _select(rule: Rule, archive: list[_Candidate]) -> int:
     return int(np.argmax(rule.merit(units, worst)))
 
 
-def _result(problem, rule, best, verdict, iterations, counts, seed, elapsed, attack):
+def _result(
+    problem: Problem,
+    rule: Rule,
+    best: _Candidate,
+    verdict: str | None,
+    iterations: int,
+    counts: dict[str, int],
+    seed: int,
+    elapsed: float,
+    archive: list[_Candidate],
+) -> SynthesisResult:
+    """The record of the chosen candidate, with the reason for the status in words."""
     settings = problem.settings
     p = problem.to_box(best.unit)
     controller = {c.name: float(v) for c, v in zip(problem.controller, p, strict=True)}
@@ -201,7 +210,7 @@ def _result(problem, rule, best, verdict, iterations, counts, seed, elapsed, att
             f"{why}: the best found, {shown}, has worst-case robustness {overall:.4g} "
             f"({weakest} {specs[weakest]:.4g})"
         )
-        cause = _disturbance_cause(problem, p, attack)
+        cause = _disturbance_cause(problem, archive)
         if cause:
             reason += "; " + cause
     objective = {"select": settings.select, "margin": settings.margin}
@@ -227,58 +236,22 @@ def _result(problem, rule, best, verdict, iterations, counts, seed, elapsed, att
     )
 
 
-def _disturbance_cause(problem: Problem, p: np.ndarray, attack: Attack) -> str:
+def _disturbance_cause(problem: Problem, archive: list[_Candidate]) -> str:
     """Under `disturbance worst`: whether the declared boxes alone (exact perception, constant
-    pushes at the box ends) already violate phi_M for the best p found."""
+    pushes at the box ends) already violate phi_M for every controller the search judged."""
     if problem.settings.disturbance != "worst":
         return ""
-    exact = Problem(**{**problem.__dict__, "models": {}})
+    exact = dataclasses.replace(problem, models={})
     pushes = structured(exact, np.random.default_rng(0))
-    rho = pairs(exact, p[None], pushes)[0]
-    worst = rho.min(-1)
-    i = int(np.argmin(worst))
-    if worst[i] >= problem.settings.margin:
+    units = np.array([c.unit for c in archive])
+    worst = pairs(exact, problem.to_box(units), pushes).min(-1)  # [candidates, scenarios]
+    if (worst.min(-1) >= problem.settings.margin).any():
         return ""
+    best = int(np.argmax(worst.min(-1)))
+    i = int(np.argmin(worst[best]))
     boxes = ", ".join(f"{s}' [{lo:g}, {hi:g}]" for s, (lo, hi) in problem.disturbance.items())
     return (
-        f"phi_M is unsatisfiable under `disturbance worst`: the declared boxes ({boxes}) alone, "
-        f"with exact perception, give robustness {worst[i]:.4g} ({pushes.origin[i]})"
-    )
-
-
-def describe(problem: Problem, p: np.ndarray, scenario: Scenarios, spec: str) -> WorstCase:
-    """The worst case in words and numbers: initial state, errors chosen per output, pushes."""
-    arrays = closed_loop._arrays(scenario)
-    with np.errstate(all="ignore"):
-        signals, _ = closed_loop.closed_loop(problem, p[None], arrays, closed_loop.NUMPY)
-    surrogate = problem.scenario.surrogate
-    states = {s: signals[s][0] for s in surrogate.state}
-    perception = {}
-    for relation in surrogate.perceive:
-        if relation.output not in problem.models:
-            continue
-        with np.errstate(all="ignore"):
-            nominal = np.broadcast_to(
-                evaluate(relation.nominal, states), states[surrogate.state[0]].shape
-            )
-            errors = np.where(
-                signals[relation.output][0] == math.inf,
-                math.inf,
-                signals[relation.output][0] - nominal,
-            )
-        perception[relation.output] = {"error": summary(errors)}
-    params = closed_loop._params(problem, scenario.start, scenario.options, False)
-    disturbance = None
-    if scenario.push is not None:
-        disturbance = {}
-        for j, (s, (lo, hi)) in enumerate(problem.disturbance.items()):
-            w = lo + scenario.push[0, :, j] * (hi - lo)
-            disturbance[s] = {"min": float(w.min()), "max": float(w.max()), "mean": float(w.mean())}
-    return WorstCase(
-        initial_state={s: float(v[0]) for s, v in states.items()},
-        params={k: float(np.asarray(v).reshape(-1)[0]) for k, v in params.items()},
-        origin=scenario.origin[0],
-        perception=perception,
-        disturbance=disturbance,
-        spec=spec,
+        f"phi_M is unsatisfiable under `disturbance worst`: for every one of the {len(units)} "
+        f"controllers judged, the declared boxes ({boxes}) alone, with exact perception, violate "
+        f"it (at best robustness {worst[best, i]:.4g}, {pushes.origin[i]})"
     )

@@ -43,7 +43,7 @@ def _traces(perception, n=400, seed=3, controller=(-1.0, 0.0)):
     rows = np.tile(controller, (len(scenarios), 1))
     with np.errstate(all="ignore"):
         signals, invalid = closed_loop.closed_loop(
-            problem, rows, closed_loop._arrays(scenarios), NUMPY
+            problem, rows, closed_loop.arrays(scenarios), NUMPY
         )
     return problem, scenarios, signals
 
@@ -106,6 +106,6 @@ def test_without_a_model_perception_is_exact():
     problem = compile_problem(scenario, None, scenario.synthesize)
     scenarios = random(problem, 16, np.random.default_rng(0))
     signals, _ = closed_loop.closed_loop(
-        problem, np.tile([-1.0, 0.2], (16, 1)), closed_loop._arrays(scenarios), NUMPY
+        problem, np.tile([-1.0, 0.2], (16, 1)), closed_loop.arrays(scenarios), NUMPY
     )
     np.testing.assert_array_equal(signals["x_hat"], signals["x"])
