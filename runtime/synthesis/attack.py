@@ -65,8 +65,8 @@ def merge(a: Found, b: Found) -> Found:
 
 
 class Attack:
-    """attack(controllers, rng): each candidate's worst scenario among `structured`, `size`
-    random ones drawn from `rng`, `extra` ones, and `steps` gradient steps from its worst few."""
+    """attack(controllers, rng): each candidate's worst scenario among the structured ones,
+    `attack` random ones drawn from `rng`, and `attack_steps` gradient steps from its worst few."""
 
     def __init__(self, problem: Problem, structured_rng: np.random.Generator) -> None:
         self.problem = problem
@@ -74,14 +74,8 @@ class Attack:
         self.size = problem.settings.attack
         self.steps = problem.settings.attack_steps
 
-    def __call__(
-        self,
-        controllers: np.ndarray,
-        rng: np.random.Generator,
-        extra: Scenarios | None = None,
-    ) -> Found:
-        parts = [self.structured, random(self.problem, self.size, rng)]
-        pool = Scenarios.concat(parts + ([extra] if extra is not None else []))
+    def __call__(self, controllers: np.ndarray, rng: np.random.Generator) -> Found:
+        pool = Scenarios.concat([self.structured, random(self.problem, self.size, rng)])
         rho = pairs(self.problem, controllers, pool)
         found = judge(rho, pool)
         r, k = len(controllers), min(STARTS, len(pool))

@@ -107,7 +107,7 @@ def _synthesize(
         verdict = None
         units = refine(problem, rule, units, kept)
         on_set = judge(pairs(problem, problem.to_box(units), kept), kept)
-        found = attack(problem.to_box(units), attack_rng, None)
+        found = attack(problem.to_box(units), attack_rng)
         attacked += found.tried
         first = len(archive)
         archive += [
@@ -202,7 +202,7 @@ def _result(
             why = f"the budget ({settings.iterations} inner iterations) ended before the attack "
             why += "stopped finding new worst cases"
         elif verdict == "margin":
-            why = f"no controller reaches the margin {settings.margin:g}"
+            why = f"no controller the search found reaches the margin {settings.margin:g}"
         else:
             why = "the soundness check found a violation the attack had missed, and the budget "
             why += f"({settings.iterations} inner iterations) ended"

@@ -76,7 +76,7 @@ def test_failure_exactly_when_the_grid_finds_no_safe_p(perception):
     assert not table.feasible.any()
     result = synthesize(scenario, MODELS["spread"], {})
     assert result.status == "failure"
-    assert "no controller reaches the margin" in result.reason
+    assert "no controller the search found reaches the margin" in result.reason
     # The best p found and its worst case are reported, exactly: as good as the grid's best.
     assert result.robustness < problem.settings.margin
     assert set(result.worst_case.initial_state) == {"x"}
