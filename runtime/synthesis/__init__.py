@@ -1,0 +1,1 @@
+"""Robust controller synthesis on the surrogate model (docs/synthesis.md): `search.synthesize`."""

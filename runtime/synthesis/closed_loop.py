@@ -31,15 +31,14 @@ def exact(problem: Problem, controllers: np.ndarray, scenarios: Scenarios) -> np
 
 def tensors(scenarios: Scenarios) -> dict[str, Any]:
     """The scenarios' choices as torch tensors (float64; options stay integer indices)."""
-    out = arrays(scenarios)
-    convert = lambda v: torch.as_tensor(v)  # noqa: E731
+    real = lambda v: torch.as_tensor(v, dtype=torch.float64)  # noqa: E731
     return {
-        "start": convert(out["start"]).to(torch.float64),
-        "options": convert(out["options"]),
-        "position": {k: convert(v).to(torch.float64) for k, v in out["position"].items()},
-        "priority": {k: convert(v).to(torch.float64) for k, v in out["priority"].items()},
-        "miss": {k: convert(v) for k, v in out["miss"].items()},
-        "push": None if out["push"] is None else convert(out["push"]).to(torch.float64),
+        "start": real(scenarios.start),
+        "options": torch.as_tensor(scenarios.options),
+        "position": {k: real(v) for k, v in scenarios.position.items()},
+        "priority": {k: real(v) for k, v in scenarios.priority.items()},
+        "miss": {k: torch.as_tensor(v) for k, v in scenarios.miss.items()},
+        "push": None if scenarios.push is None else real(scenarios.push),
     }
 
 
