@@ -54,3 +54,14 @@ def test_the_synthesize_line_takes_the_new_keys(tmp_path):
         0.05,
         3,
     )
+
+
+def test_the_same_seed_gives_the_same_result_and_it_is_recorded():
+    model = None
+    first = synthesize(toy(), model, {}, seed=11)
+    again = synthesize(toy(), model, {}, seed=11)
+    other = synthesize(toy(), model, {"p1": -2.0}, seed=12)
+    assert first.seed == 11 and other.seed == 12
+    keys = ("status", "controller", "robustness", "spec_robustness", "scenarios")
+    assert [getattr(first, k) for k in keys] == [getattr(again, k) for k in keys]
+    assert first.worst_case == again.worst_case
