@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "falsify": ("falsify", "search the parameter space for counterexamples of a controller"),
     "report": ("report", "render the HTML report of a check run again from its folder"),
     "model": ("model", "learn the perception error model from falsification runs; show, plot it"),
+    "synth": ("synth", "synthesize controller parameters robust to the perception error model"),
     "lsp": ("lsp", "run the language server for .scn and .mtl files over stdio"),
 }
 

@@ -296,8 +296,25 @@ class FalsifySettings:
 
 @dataclass(frozen=True)
 class SynthesizeSettings:
-    restarts: int = field(default=8, metadata={"min": 1})
-    steps: int = field(default=200, metadata={"min": 1})
+    """The `synthesize` line (docs/synthesis.md): the adversary, the rule that picks p, budgets.
+
+    String choices and numeric ranges are declared in each field's metadata (for lint, and
+    `cegis.runtime.settings.check_fields` for settings made in Python).
+    """
+
+    perception: str = field(default="episode", metadata={"choices": ("episode", "step")})
+    disturbance: str = field(
+        default="nominal", metadata={"choices": ("nominal", "worst", "random")}
+    )
+    select: str = field(default="nearest", metadata={"choices": ("nearest", "robust")})
+    margin: float = field(default=0.01, metadata={"min": 0.0, "max": 1e6})
+    restarts: int = field(default=8, metadata={"min": 1, "max": 256})
+    steps: int = field(default=60, metadata={"min": 1, "max": 100_000})
+    iterations: int = field(default=8, metadata={"min": 1, "max": 1000})
+    attack: int = field(default=256, metadata={"min": 1, "max": 100_000})
+    attack_steps: int = field(default=5, metadata={"min": 0, "max": 10_000})
+    checks: int = field(default=10_000, metadata={"min": 0, "max": 1_000_000})
+    temperature: float = field(default=0.05, metadata={"min": 1e-6, "max": 100.0})
     seed: int = field(default=0, metadata=SEED)
 
 
