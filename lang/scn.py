@@ -84,7 +84,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
         for node in of(ast.ObserveDecl):
             self._observe(node)
         surrogate = self._surrogate(first.get(ast.SurrogateDecl))
-        phi_s = self._require_all(of(ast.RequireDecl), step, horizon)
+        phi_s = self._require_all(of(ast.RequireDecl), step, horizon, surrogate is not None)
         falsify, synthesize, learn = (
             settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
         )

@@ -165,8 +165,14 @@ class CheckerBase:
         return spec
 
     def _require_all(
-        self, nodes: list[ast.RequireDecl], step: float | None, horizon: float | None
+        self,
+        nodes: list[ast.RequireDecl],
+        step: float | None,
+        horizon: float | None,
+        modelled: bool = True,
     ) -> tuple[Spec, ...]:
+        """phi_S; without a surrogate (already an error) the signals its states would define are
+        not reported again."""
         provided = {
             **{n: t for n, (_, t, _) in self.observe.items()},
             **{n: t for n, (_, t, _) in self.outputs.items()},
@@ -179,13 +185,14 @@ class CheckerBase:
                 spec = self._spec(ident)
                 if spec is None:
                     continue
-                self._spec_signals(
-                    ident,
-                    spec,
-                    provided,
-                    "the scenario",
-                    "define it in an `observe` block or as a surrogate state",
-                )
+                if modelled:
+                    self._spec_signals(
+                        ident,
+                        spec,
+                        provided,
+                        "the scenario",
+                        "define it in an `observe` block or as a surrogate state",
+                    )
                 self._depth(ident, spec, step, horizon)
                 specs.append(spec)
         return tuple(specs)

@@ -54,7 +54,7 @@ CASES = [
     ("falsify-seed-huge", LANE, "budget 200, seed 0", "budget 200, seed 1e30", "E406", "1e30"),
     ("falsify-budget-0", LANE, "budget 200", "budget 0", "E406", "0"),
     ("synthesize-restarts-0", LANE, "restarts 8", "restarts 0", "E406", "0"),
-    ("synthesize-seed-negative", LANE, "steps 200, seed 0", "steps 200, seed -2", "E406", "-2"),
+    ("synthesize-seed-negative", LANE, "restarts 8, seed 0", "restarts 8, seed -2", "E406", "-2"),
 ]  # fmt: skip
 
 

@@ -1,0 +1,222 @@
+"""`cegis check`: Algorithm 1 end to end on a small lane-keeping world (64x48 camera, a short
+campaign, a light synthesis budget: the same code paths as the case study), its run folder,
+its report, its exits, and a run killed with SIGKILL that resumes to the same result."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from cegis.cli import main
+from cegis.runtime.falsify.store import Store
+
+ROOT = Path(__file__).resolve().parents[2]
+WALL_CLOCK = {"time_s", "elapsed_s", "times", "synthesis_s", "falsification_s", "learning_s"}
+
+
+def small_lane(folder: Path, perceive: str = "d + E(d, theta)", spec: str | None = None) -> Path:
+    """scenarios/lane.scn with a 64x48 camera, a 12-sample random campaign and a light
+    synthesis budget; `perceive` replaces d_hat's relation, `spec` adds a phi_M-only spec."""
+    text = (ROOT / "scenarios" / "lane.scn").read_text()
+    text = text.replace('import "../specs/lane.mtl"', f'import "{folder / "lane.mtl"}"')
+    mtl = (ROOT / "specs" / "lane.mtl").read_text()
+    if spec:
+        mtl += f"\n{spec}\n"
+        name = spec.split()[1]
+        text = text.replace("  require bounded, settles", f"  require bounded, settles, {name}")
+    (folder / "lane.mtl").write_text(mtl)
+    text = text.replace(
+        "perception lane_camera -> d_hat ",
+        "perception lane_camera -> d_hat with width 64, with height 48 ",
+    )
+    text = text.replace("d_hat     = d + E(d, theta)", f"d_hat     = {perceive}")
+    text = re.sub(r"^falsify .*$", "falsify sampler random, budget 12, seed 0", text, flags=re.M)
+    text = re.sub(
+        r"^synthesize .*$",
+        "synthesize restarts 2, steps 20, iterations 3, attack 32, checks 200, seed 0",
+        text,
+        flags=re.M,
+    )
+    path = folder / "lane.scn"
+    path.write_text(text)
+    return path
+
+
+def strip_wall_clock(record):
+    """`record` without the fields that measure wall-clock time."""
+    if isinstance(record, dict):
+        return {k: strip_wall_clock(v) for k, v in record.items() if k not in WALL_CLOCK}
+    if isinstance(record, list):
+        return [strip_wall_clock(v) for v in record]
+    return record
+
+
+@pytest.fixture(scope="module")
+def scenario(tmp_path_factory) -> Path:
+    return small_lane(tmp_path_factory.mktemp("scenario"))
+
+
+def run_argv(scenario: Path, out: Path) -> list[str]:
+    """The command of the reference run: seed 3, at most 2 iterations."""
+    return ["check", str(scenario), "--seed", "3", "--max-iterations", "2", "--out", str(out)]
+
+
+@pytest.fixture(scope="module")
+def finished(scenario, tmp_path_factory):
+    """One uninterrupted run: (folder, exit code, result)."""
+    out = tmp_path_factory.mktemp("check") / "run"
+    code = main(run_argv(scenario, out))
+    return out, code, json.loads((out / "result.json").read_text())
+
+
+def test_a_run_follows_algorithm_1_and_records_every_step(finished):
+    out, code, result = finished
+    assert result["status"] in ("success", "failure") and code == (result["status"] != "success")
+    assert result["reason"] in (
+        "no_counterexample",
+        "synthesis_infeasible",
+        "model_unchanged",
+        "max_iterations",
+    )
+    first = result["iterations"][0]
+    assert first["synthesis"]["status"] == "success"  # h*_M: the initial controller holds
+    assert first["controller"] == pytest.approx({"p1": -0.5, "p2": -0.8})
+    assert first["falsification"]["simulations"] == 12
+    found = first["falsification"]["counterexamples"]
+    assert found > 0, "the initial controller fails on this seed's 12 samples"
+    assert sum(first["classification"].values()) == first["counterexamples"]["new"] == found
+    assert first["changed"] and first["model"]["outputs"]["d_hat"]["clusters"] >= 1
+    assert (out / first["model"]["path"]).is_file()
+    assert len(result["iterations"]) == 2 or result["reason"] == "model_unchanged"
+    second = result["iterations"][1]
+    assert second["synthesis"]["objective"]["reference"] == pytest.approx(first["controller"])
+    for k, it in enumerate(result["iterations"], 1):
+        assert it["iteration"] == k and (out / f"iter-{k:02d}" / "iteration.json").is_file()
+    seeds = [it["falsification"]["seed"] for it in result["iterations"] if "falsification" in it]
+    assert len(set(seeds)) == len(seeds)  # every campaign its own derived seed
+    assert result["simulations"] == sum(
+        it.get("falsification", {}).get("simulations", 0) for it in result["iterations"]
+    )
+    assert result["scenario_sha256"] and result["seed"] == 3
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images, self.references = [], []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "img":
+            self.images.append(attrs.get("src", ""))
+        for key in ("href", "src"):
+            if key in attrs and tag != "img":
+                self.references.append(attrs[key])
+
+
+def test_the_report_is_one_self_contained_page(finished):
+    out, _, _ = finished
+    for path in (out / "report.html", _rerendered(out)):
+        page = _Page()
+        text = path.read_text()
+        page.feed(text)
+        assert len(page.images) >= 4  # progress, first controller's traces, model (2 figures)
+        assert all(src.startswith("data:image/png;base64,") for src in page.images)
+        assert not page.references and "http://" not in text and "https://" not in text
+
+
+def _rerendered(out: Path) -> Path:
+    (out / "report.html").unlink()
+    assert main(["report", str(out)]) == 0
+    return out / "report.html"
+
+
+def test_a_killed_run_resumes_to_the_same_result(scenario, finished, tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "cegis", *run_argv(scenario, out)]
+    child = subprocess.Popen(
+        command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    store = out / "iter-01" / "falsify" / "store.sqlite"
+    deadline = time.monotonic() + 180
+    try:
+        while child.poll() is None and time.monotonic() < deadline:
+            if _stored(store) >= 4:
+                break
+            time.sleep(0.05)
+    finally:
+        os.killpg(child.pid, signal.SIGKILL)
+        child.wait()
+    assert 4 <= _stored(store) < 12, "the kill must land inside the first campaign"
+    assert not (out / "result.json").exists()
+    assert main(run_argv(scenario, out)) == 2  # an unfinished run is refused without --resume
+    assert main([*run_argv(scenario, out), "--resume"]) == finished[1]
+    result = json.loads((out / "result.json").read_text())
+    assert strip_wall_clock(result) == strip_wall_clock(finished[2])
+
+
+def _stored(path: Path) -> int:
+    if not path.exists():
+        return 0
+    try:
+        with Store(path) as store:
+            return len(store.samples())
+    except Exception:  # being created right now
+        return 0
+
+
+def test_a_model_that_cannot_change_ends_the_loop(tmp_path):
+    # d_hat is declared exact: there is nothing to learn, so the first counterexample ends it.
+    scenario = small_lane(tmp_path, perceive="d")
+    out = tmp_path / "run"
+    assert main(["check", str(scenario), "--seed", "3", "--out", str(out)]) == 1
+    result = json.loads((out / "result.json").read_text())
+    assert result["reason"] == "model_unchanged" and len(result["iterations"]) == 1
+    assert result["iterations"][0]["changed"] is False
+
+
+def test_an_infeasible_synthesis_stops_at_once(tmp_path):
+    # phi_M asks |d| <= 1 cm from t = 0, while X_M^0 starts up to 40 cm off the lane centre.
+    scenario = small_lane(tmp_path, spec="spec centred = always (abs(d) <= 0.01 m)")
+    out = tmp_path / "run"
+    assert main(["check", str(scenario), "--out", str(out)]) == 1
+    result = json.loads((out / "result.json").read_text())
+    assert result["reason"] == "synthesis_infeasible" and result["simulations"] == 0
+    assert not (out / "iter-01" / "falsify").exists()
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["check", "nowhere.scn"], "nowhere.scn: no such scenario file"),
+        (["check", "{scenario}", "--resume"], "--resume needs --out"),
+        (["check", "{scenario}", "--seed", "-1"], "--seed"),
+        (["check", "{scenario}", "--max-iterations", "0"], "--max-iterations"),
+        (["check", "{broken}"], "error[E"),
+        (["check", "{no_surrogate}"], "surrogate"),
+        (["report", "{tmp}/none"], "no such run folder"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, words):
+    scenario = small_lane(tmp_path)
+    broken = tmp_path / "broken.scn"
+    text = scenario.read_text()
+    broken.write_text(text.replace("surrogate\n", "surrogate(\n"))
+    no_surrogate = tmp_path / "no_surrogate.scn"
+    no_surrogate.write_text(
+        text[: text.index("surrogate\n")] + text[text.index("require bounded") :]
+    )
+    argv = [
+        a.format(scenario=scenario, broken=broken, no_surrogate=no_surrogate, tmp=tmp_path)
+        for a in argv
+    ]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0]
