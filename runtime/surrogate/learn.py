@@ -156,25 +156,64 @@ class ErrorLearner:
     ) -> tuple[np.ndarray, dict[int, float], int]:
         """The clustering of the finite points: with a fixed `clusters`, that many; else the
         smallest number up to `max_clusters` whose every tight band has a mean width within
-        `bound` (or the one with the least worst width if none has). Returns the labels, each
-        tried number's worst mean width and the number chosen (0 when there are no points)."""
+        `bound`, and if no number does, the one with the least worst width with its clusters
+        that miss the bound split in two (`_refine`). Returns the labels, each tried number's
+        worst mean width and the number chosen (0 when there are no points)."""
         distinct = len(np.unique(features, axis=0)) if len(e) else 0
         wanted = [self.clusters] if self.clusters else range(1, self.max_clusters + 1)
         tried: dict[int, float] = {}
         best: tuple[float, int, np.ndarray] = (math.inf, 0, np.zeros(0, dtype=int))
         for k in sorted({min(k, distinct) for k in wanted} - {0}):
             assignment = self._cluster(features, k)
-            worst = max(
-                fit_band(X[assignment == j], e[assignment == j])[1]
-                for j in range(assignment.max() + 1)
-            )
+            worst = max(self._widths(assignment, X, e))
             tried[k] = worst
             if worst < best[0]:
                 best = (worst, k, assignment)
             if self.clusters == 0 and worst <= self.bound:
                 break
-        _, chosen, assignment = best
+        worst, chosen, assignment = best
+        if self.clusters == 0 and chosen and worst > self.bound:
+            assignment = self._refine(features, X, e, assignment)
+            chosen = int(assignment.max()) + 1
+            tried[chosen] = max(self._widths(assignment, X, e))
         return assignment, tried, chosen
+
+    def _refine(
+        self, features: np.ndarray, X: np.ndarray, e: np.ndarray, assignment: np.ndarray
+    ) -> np.ndarray:
+        """Split the clusters whose band misses the bound, the widest first, each in two by the
+        same method on its own points, while the total stays within `max_clusters`; a split is
+        kept only if it narrows the bands over those points (their mean width, the LP's
+        objective). A global number of clusters cannot isolate a few points where the error
+        jumps (a lane detector switching lines), a local split can."""
+        assignment = assignment.copy()
+        widths = self._widths(assignment, X, e)
+        settled: set[int] = set()
+        while len(widths) < self.max_clusters:
+            open_ = [j for j, w in enumerate(widths) if w > self.bound and j not in settled]
+            if not open_:
+                break
+            j = max(open_, key=lambda i: widths[i])
+            members = np.flatnonzero(assignment == j)
+            halves = self._cluster(features[members], 2) if len(members) > 1 else None
+            if halves is None or halves.max() == 0:
+                settled.add(j)
+                continue
+            parts = [fit_band(X[members[halves == h]], e[members[halves == h]])[1] for h in (0, 1)]
+            sizes = [int((halves == h).sum()) for h in (0, 1)]
+            if np.average(parts, weights=sizes) >= widths[j]:
+                settled.add(j)
+                continue
+            assignment[members[halves == 1]] = len(widths)
+            widths[j], widths = parts[0], [*widths, parts[1]]
+        return assignment
+
+    @staticmethod
+    def _widths(assignment: np.ndarray, X: np.ndarray, e: np.ndarray) -> list[float]:
+        """The mean width of each cluster's tight band."""
+        return [
+            fit_band(X[assignment == j], e[assignment == j])[1] for j in range(assignment.max() + 1)
+        ]
 
     def _cluster(self, features: np.ndarray, k: int) -> np.ndarray:
         """Labels 0..k'-1 (k' <= k, no empty label) of the rows of `features`. Repeated rows

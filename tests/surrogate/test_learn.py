@@ -158,3 +158,20 @@ def test_no_traces_give_the_exact_model():
 def test_bad_learner_parameters_are_one_line_errors(params, words):
     with pytest.raises(CegisError, match=words):
         ErrorLearner(**params).fit(BRAKING, [])
+
+
+def test_clusters_that_miss_the_bound_are_split_until_they_meet_it():
+    # Errors in three steps of theta (a detector locked onto one line or the other): one
+    # cluster of it all has bands 1.8 m wide; split where needed, every band is narrow.
+    rng = np.random.default_rng(0)
+    d, theta = rng.uniform(-1, 1, 600), rng.uniform(-0.6, 0.6, 600)
+    e = np.where(theta < -0.2, 1.8, np.where(theta > 0.2, -1.7, 0.0)) + rng.uniform(
+        -0.02, 0.02, 600
+    )
+    X = np.column_stack([d, theta])
+    learner = ErrorLearner(bound=0.1, max_clusters=12, region="all", margin=0)
+    features = np.column_stack([X / X.std(axis=0), e / e.std()])
+    widths = learner._widths(np.zeros(600, dtype=int), X, e)
+    assert widths[0] > 1.7
+    refined = learner._refine(features, X, e, np.zeros(600, dtype=int))
+    assert refined.max() + 1 <= 12 and max(learner._widths(refined, X, e)) <= 0.1
