@@ -42,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from cegis.commands.values import parse_controller
     from cegis.lang import load
     from cegis.runtime.surrogate.error_model import load as load_model
+    from cegis.runtime.synthesis.progress import SynthesisProgress
     from cegis.runtime.synthesis.search import synthesize
 
     if not Path(args.scenario).is_file():
@@ -54,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario)
     model = load_model(args.model) if args.model else None
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
-    progress = _Progress(scenario.synthesize.iterations)
+    progress = SynthesisProgress(scenario.synthesize.iterations)
     try:
         result = synthesize(scenario, model, controller, seed=args.seed, progress=progress)
     finally:
@@ -79,34 +80,3 @@ def _print(record: dict[str, Any], path: Path) -> None:
     )
     print(f"wrote {path}")
     sys.stdout.flush()
-
-
-class _Progress:
-    """A rich bar on a terminal (stderr), a plain line per inner iteration otherwise."""
-
-    def __init__(self, total: int) -> None:
-        self._bar = None
-        if sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
-            self._bar = Progress(
-                TextColumn("synth"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("{task.fields[status]}"),
-                console=Console(stderr=True),
-            )
-            self._task = self._bar.add_task("synth", total=total, status="")
-            self._bar.start()
-
-    def __call__(self, phase: str, done: int, total: int, best: float) -> None:
-        status = f"{phase}: worst-case robustness {best:.4g}"
-        if self._bar is not None:
-            self._bar.update(self._task, completed=done, status=status)
-        else:
-            print(f"synth: inner iteration {done}/{total}, {status}", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.stop()

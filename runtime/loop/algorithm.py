@@ -37,6 +37,7 @@ from cegis.runtime.surrogate.coverage import coverage
 from cegis.runtime.surrogate.data import exact_model
 from cegis.runtime.surrogate.error_model import ErrorModel, load
 from cegis.runtime.surrogate.learn import fit_model
+from cegis.runtime.synthesis.progress import SynthesisProgress
 from cegis.runtime.synthesis.search import synthesize
 from cegis.runtime.trace import Trace
 
@@ -137,7 +138,13 @@ class _Iteration:
         if record is None:
             self.tell("synthesis", self.k, {})
             seed = derived_seed(self.options.seed, self.k, "synthesize")
-            result = synthesize(self.scenario, model, dict(current), seed=seed)
+            progress = SynthesisProgress(self.scenario.synthesize.iterations)
+            try:
+                result = synthesize(
+                    self.scenario, model, dict(current), seed=seed, progress=progress
+                )
+            finally:
+                progress.close()
             write_json(path, result.to_json(self.scenario))
             record = read_json(path)
         template = self.scenario.controller
