@@ -63,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
+    from cegis.runtime.surrogate.describe import describe
     from cegis.runtime.surrogate.error_model import ErrorModel
     from cegis.runtime.surrogate.learn import fit_model
     from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
@@ -84,13 +85,14 @@ def _fit(args: argparse.Namespace) -> int:
     provenance["data"] = {**provenance["data"], "include_safe": bool(args.include_safe)}
     model = ErrorModel(model.outputs, provenance)
     model.save(out)
-    print(_text(model))
+    print(describe(model))
     print(f"wrote {out}")
     return 0
 
 
 def _show(args: argparse.Namespace) -> int:
     from cegis.runtime.surrogate.coverage import coverage
+    from cegis.runtime.surrogate.describe import describe
     from cegis.runtime.surrogate.error_model import load
     from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
 
@@ -116,7 +118,7 @@ def _show(args: argparse.Namespace) -> int:
             }
         sys.stdout.write(json.dumps(record) + "\n")
         return 0
-    print(_text(model))
+    print(describe(model))
     if covered is not None:
         which = "all traces" if args.include_safe else "counterexample traces"
         print(f"coverage of {args.against} ({which}):")
@@ -159,77 +161,3 @@ def _progress(what: str):
             print(f"  {what}: {done}/{total}", file=sys.stderr, flush=True)
 
     return report
-
-
-def _number(value: float) -> str:
-    return f"{value:.4g}"
-
-
-def _formula(coef: tuple[float, ...], bias: float, inputs: tuple[str, ...]) -> str:
-    """a . x + b as text: `0.013 + 0.05 d - 1.2 theta` (zero terms left out)."""
-    text = _number(bias)
-    for c, name in zip(coef, inputs, strict=True):
-        if c != 0:
-            text += f" {'-' if c < 0 else '+'} {_number(abs(c))} {name}"
-    return text
-
-
-def _box_text(low: tuple[float, ...], high: tuple[float, ...], inputs, units) -> str:
-    parts = []
-    for lo, hi, name in zip(low, high, inputs, strict=True):
-        unit = f" {units[name]}" if units.get(name) else ""
-        parts.append(f"{name} in [{_number(lo)}, {_number(hi)}]{unit}")
-    return ", ".join(parts)
-
-
-def _text(model) -> str:
-    """The model in words: per output its clusters (domain, band, points) and miss regions."""
-    p = model.provenance
-    units = dict(p.get("units", {}))
-    learner = p.get("learner", {})
-    scenario = p.get("scenario", {})
-    data = p.get("data", {})
-    lines = [
-        f"error model of {scenario.get('name', '?')} ({scenario.get('path', '?')}), "
-        f"{data.get('traces', '?')} traces from {len(p.get('runs', []))} run(s); "
-        f"{learner.get('method', '?')}, seed {p.get('seed', '?')}, region "
-        f"{learner.get('region', '?')}, margin {learner.get('margin', '?')}"
-    ]
-    fits = p.get("fit", {})
-    for name, output in model.outputs.items():
-        unit = units.get(name, "")
-        fit = fits.get(name, {})
-        chosen = ""
-        if fit:
-            bound = learner.get("bound")
-            worst = fit.get("worst_mean_width", 0.0)
-            if learner.get("clusters"):
-                chosen = f"; {learner['clusters']} clusters asked for"
-            else:
-                verdict = "met" if fit.get("bound_met") else "NOT met"
-                chosen = (
-                    f"; bound {bound} {unit} {verdict} (worst cluster mean width "
-                    f"{_number(worst)} {unit} with {fit.get('clusters')} clusters)"
-                )
-        points = data.get("points", {}).get(name, "?")
-        lines.append(
-            f"{name} = nominal + E({', '.join(output.inputs)}): {len(output.clusters)} clusters, "
-            f"{len(output.miss_regions)} miss regions, {points} points{chosen}"
-        )
-        for j, c in enumerate(output.clusters, 1):
-            lines.append(
-                f"  cluster {j} ({c.points} points): "
-                f"{_box_text(c.domain.low, c.domain.high, output.inputs, units)}"
-            )
-            lines.append(
-                f"    error from {_formula(c.low.coef, c.low.bias, output.inputs)} "
-                f"to {_formula(c.up.coef, c.up.bias, output.inputs)} {unit}".rstrip()
-            )
-        for j, m in enumerate(output.miss_regions, 1):
-            lines.append(
-                f"  miss region {j} ({m.points} points): "
-                f"{_box_text(m.domain.low, m.domain.high, output.inputs, units)}: "
-                "no detection (inf) possible"
-            )
-        lines.append("  elsewhere: error 0 (the nominal model)")
-    return "\n".join(lines)

@@ -15,6 +15,7 @@ from cegis.runtime.loop.classify import CLASSES
 from cegis.runtime.loop.rundir import RESULT, read_json
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
+from cegis.runtime.surrogate.describe import describe
 from cegis.runtime.surrogate.error_model import load
 from cegis.runtime.trace import Trace
 
@@ -37,6 +38,7 @@ td, th { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
 th { background: #f3f3f3; } .success { color: #11772d; } .failure { color: #b3261e; }
 .inconclusive { color: #a86400; } img { max-width: 100%; } code { font-size: 0.95em; }
 .note { color: #555; font-size: 0.9em; }
+pre { font-size: 0.8em; background: #f7f7f7; padding: 0.5em; overflow-x: auto; }
 """
 
 
@@ -64,7 +66,7 @@ def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
             if first is last:
                 break
     model_images = _model_images(root, scenario, iterations, plots)
-    page = _page(result, scenario, images, model_images)
+    page = _page(root, result, scenario, images, model_images)
     path = root / REPORT
     path.write_text(page, encoding="utf-8")
     return path
@@ -135,6 +137,7 @@ def _number(value: Any) -> str:
 
 
 def _page(
+    root: Path,
     result: dict[str, Any],
     scenario: Scenario,
     images: list[tuple[str, Path]],
@@ -154,7 +157,8 @@ def _page(
         f'<p class="{e(result["status"])}"><b>{e(result["status"])}</b> '
         f"({e(result['reason'])}) after {len(result['iterations'])} iterations, "
         f"{result['simulations']} simulations, {result['counterexamples']} counterexamples.</p>",
-        f"<p>Final controller: <code>{e(final)}</code></p>",
+        f"<p>{'Final' if result['status'] == 'success' else 'Last'} controller: "
+        f"<code>{e(final)}</code></p>",
         f'<p class="note">Scenario <code>{e(result["scenario"])}</code> (sha256 '
         f"{e(result['scenario_sha256'][:16])}...), seed {result['seed']}, at most "
         f"{result['max_iterations']} iterations.</p>",
@@ -169,7 +173,7 @@ def _page(
         parts += [_embed(p) for p in paths]
     parts.append("<h2>Details and insights</h2>")
     for it in result["iterations"]:
-        parts.append(_details(it))
+        parts.append(_details(it, root))
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 
@@ -220,7 +224,7 @@ def _class_legend() -> str:
     return f'{legend}<ul class="note">{items}</ul>'
 
 
-def _details(it: dict[str, Any]) -> str:
+def _details(it: dict[str, Any], root: Path) -> str:
     e = html.escape
     lines = [f"<h3>Iteration {it['iteration']}: <code>{e(_controller(it))}</code></h3><ul>"]
     synthesis = it["synthesis"]
@@ -250,20 +254,9 @@ def _details(it: dict[str, Any]) -> str:
         )
     lines.append("</ul>")
     if "model" in it:
-        lines.append(_model_table(it["model"]["path"], it))
+        relative = it["model"]["path"]
+        lines.append(
+            f'<p class="note">The perception model learned from every counterexample so far '
+            f"(<code>{e(relative)}</code>):</p><pre>{e(describe(load(root / relative)))}</pre>"
+        )
     return "\n".join(lines)
-
-
-def _model_table(relative: str, it: dict[str, Any]) -> str:
-    return (
-        f'<p class="note">Model file: <code>{html.escape(relative)}</code> '
-        f"({_model_words(it)}).</p>"
-    )
-
-
-def _model_words(it: dict[str, Any]) -> str:
-    outputs = it["model"]["outputs"]
-    return "; ".join(
-        f"{name}: {o['clusters']} clusters, {o['miss_regions']} miss regions"
-        for name, o in outputs.items()
-    )

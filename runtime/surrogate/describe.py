@@ -1,0 +1,80 @@
+"""The learned perception model in words (`cegis model show`, the check report): per output its
+clusters (domain box, band ends as formulas, points) and miss regions, in the states' units."""
+
+from __future__ import annotations
+
+from cegis.runtime.surrogate.error_model import ErrorModel
+
+
+def _number(value: float) -> str:
+    return f"{value:.4g}"
+
+
+def _formula(coef: tuple[float, ...], bias: float, inputs: tuple[str, ...]) -> str:
+    """a . x + b as text: `0.013 + 0.05 d - 1.2 theta` (zero terms left out)."""
+    text = _number(bias)
+    for c, name in zip(coef, inputs, strict=True):
+        if c != 0:
+            text += f" {'-' if c < 0 else '+'} {_number(abs(c))} {name}"
+    return text
+
+
+def _box_text(low: tuple[float, ...], high: tuple[float, ...], inputs, units) -> str:
+    parts = []
+    for lo, hi, name in zip(low, high, inputs, strict=True):
+        unit = f" {units[name]}" if units.get(name) else ""
+        parts.append(f"{name} in [{_number(lo)}, {_number(hi)}]{unit}")
+    return ", ".join(parts)
+
+
+def describe(model: ErrorModel) -> str:
+    """The model in words: per output its clusters (domain, band, points) and miss regions."""
+    p = model.provenance
+    units = dict(p.get("units", {}))
+    learner = p.get("learner", {})
+    scenario = p.get("scenario", {})
+    data = p.get("data", {})
+    lines = [
+        f"error model of {scenario.get('name', '?')} ({scenario.get('path', '?')}), "
+        f"{data.get('traces', '?')} traces from {len(p.get('runs', []))} run(s); "
+        f"{learner.get('method', '?')}, seed {p.get('seed', '?')}, region "
+        f"{learner.get('region', '?')}, margin {learner.get('margin', '?')}"
+    ]
+    fits = p.get("fit", {})
+    for name, output in model.outputs.items():
+        unit = units.get(name, "")
+        fit = fits.get(name, {})
+        chosen = ""
+        if fit:
+            bound = learner.get("bound")
+            worst = fit.get("worst_mean_width", 0.0)
+            if learner.get("clusters"):
+                chosen = f"; {learner['clusters']} clusters asked for"
+            else:
+                verdict = "met" if fit.get("bound_met") else "NOT met"
+                chosen = (
+                    f"; bound {bound} {unit} {verdict} (worst cluster mean width "
+                    f"{_number(worst)} {unit} with {fit.get('clusters')} clusters)"
+                )
+        points = data.get("points", {}).get(name, "?")
+        lines.append(
+            f"{name} = nominal + E({', '.join(output.inputs)}): {len(output.clusters)} clusters, "
+            f"{len(output.miss_regions)} miss regions, {points} points{chosen}"
+        )
+        for j, c in enumerate(output.clusters, 1):
+            lines.append(
+                f"  cluster {j} ({c.points} points): "
+                f"{_box_text(c.domain.low, c.domain.high, output.inputs, units)}"
+            )
+            lines.append(
+                f"    error from {_formula(c.low.coef, c.low.bias, output.inputs)} "
+                f"to {_formula(c.up.coef, c.up.bias, output.inputs)} {unit}".rstrip()
+            )
+        for j, m in enumerate(output.miss_regions, 1):
+            lines.append(
+                f"  miss region {j} ({m.points} points): "
+                f"{_box_text(m.domain.low, m.domain.high, output.inputs, units)}: "
+                "no detection (inf) possible"
+            )
+        lines.append("  elsewhere: error 0 (the nominal model)")
+    return "\n".join(lines)
