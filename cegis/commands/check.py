@@ -15,31 +15,22 @@ import time
 from pathlib import Path
 from typing import Any
 
+from cegis.commands.values import add_execution_arguments, seed
 from cegis.diagnostics import CegisError
+from cegis.runtime.loop.rundir import model_regions
 
 EXIT = {"success": 0, "failure": 1, "inconclusive": 3}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="the .scn file")
-    parser.add_argument("--seed", type=int, help="seed of every random choice (default: 0)")
+    parser.add_argument("--seed", type=seed, help="seed of every random choice (default: 0)")
     parser.add_argument("--out", metavar="DIR", help="run folder (default: runs/<scenario>-<time>)")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out")
     parser.add_argument(
         "--max-iterations", type=int, help="cap on the loop's iterations (default: 10)"
     )
-    parser.add_argument("--workers", type=int, help="parallel episodes (default: one per core)")
-    parser.add_argument(
-        "--executor",
-        choices=("local", "dask"),
-        default="local",
-        help="local process pool (default) or a Dask cluster",
-    )
-    parser.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
-    )
+    add_execution_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,16 +41,14 @@ def run(args: argparse.Namespace) -> int:
     scenario = _load(args.scenario)
     if args.resume and not args.out:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
-    seed = 0 if args.seed is None else args.seed
-    if seed < 0:
-        raise CegisError(f"--seed must be a non-negative integer, got {seed}")
+    first_seed = 0 if args.seed is None else args.seed
     cap = 10 if args.max_iterations is None else args.max_iterations
     if cap < 1:
         raise CegisError(f"--max-iterations must be at least 1, got {cap}")
     stamp = time.strftime("%Y%m%d-%H%M%S")
     out = Path(args.out or f"runs/{scenario.name}-{stamp}")
     execution = Execution(args.executor, args.workers, args.scheduler)
-    options = CheckOptions(seed, cap, execution, args.resume)
+    options = CheckOptions(first_seed, cap, execution, args.resume)
     table = _Table(scenario)
     result = check(scenario, out, options, table)
     report = write_report(out)
@@ -107,12 +96,7 @@ class _Table:
         found = record.get("counterexamples")
         counted = f"{found['new']}/{found['total']}" if found else "-"
         classes = record.get("classification")
-        model = record.get("model")
-        clusters = (
-            sum(o["clusters"] + o["miss_regions"] for o in model["outputs"].values())
-            if model
-            else "-"
-        )
+        clusters = model_regions(record)
         print(
             f"{record['iteration']:>4}  {shown:<28} {falsified.get('simulations', '-'):>5} "
             f"{counted:>13} {clusters:>8}  "

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.cli import NO_VERDICT
-from cegis.commands.values import seed
+from cegis.commands.values import add_execution_arguments, seed
 from cegis.diagnostics import CegisError
 from cegis.files import output_folder
 
@@ -35,18 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", metavar="DIR", help="run folder (default: runs/<scenario>-falsify-<time>)"
     )
-    parser.add_argument("--workers", type=int, help="parallel episodes (default: one per core)")
-    parser.add_argument(
-        "--executor",
-        choices=("local", "dask"),
-        default="local",
-        help="local process pool (default) or a Dask cluster",
-    )
-    parser.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
-    )
+    add_execution_arguments(parser)
     parser.add_argument("--resume", action="store_true", help="continue the campaign in --out")
     parser.add_argument("--batch", type=int, default=8, help="samples proposed at once (default 8)")
     parser.add_argument(

@@ -1,4 +1,5 @@
-"""Parameter and controller values given on the command line (`NAME=VALUE`, declared units)."""
+"""Values and options given on the command line: seeds, `NAME=VALUE` parameter and controller
+values (declared units), and where episodes run."""
 
 from __future__ import annotations
 
@@ -21,6 +22,23 @@ def seed(text: str) -> int:
     if why is not None:
         raise argparse.ArgumentTypeError(f"a seed {why}, not {value}")
     return value
+
+
+def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
+    """`--workers`, `--executor` and `--scheduler`: where a command's episodes run
+    (cegis.runtime.falsify.run.Execution)."""
+    parser.add_argument("--workers", type=int, help="parallel episodes (default: one per core)")
+    parser.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="local process pool (default) or a Dask cluster",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
+    )
 
 
 def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:

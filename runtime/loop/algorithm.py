@@ -17,6 +17,7 @@ flight (a falsification campaign resumes sample by sample).
 from __future__ import annotations
 
 import hashlib
+import shutil
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
@@ -80,16 +81,39 @@ def scenario_digest(scenario: Scenario) -> str:
 def check(
     scenario: Scenario, out: str | Path, options: CheckOptions, on_phase: Listener | None = None
 ) -> dict[str, Any]:
-    """Run (or resume) Algorithm 1 in the folder `out`; returns the result.json record."""
+    """Run (or resume) Algorithm 1 in the folder `out`; returns the result.json record.
+
+    A run that fails before its first simulation is stored (a bad scheduler, an interrupt)
+    removes the folder it made, so that the same command can run again."""
     run = RunDir(out)
+    made = not run.root.exists()
     run.prepare(identity(scenario, options), options.resume)
+    try:
+        return _algorithm_1(scenario, run, options, on_phase or (lambda *_: None))
+    except BaseException:
+        if made and not _stored_any(run):
+            shutil.rmtree(run.root, ignore_errors=True)
+        raise
+
+
+def _stored_any(run: RunDir) -> bool:
+    """Whether the run's first campaign has stored a sample."""
+    path = run.iteration(1) / "falsify" / "store.sqlite"
+    if not path.is_file():
+        return False
+    with Store(path) as store:
+        return bool(store.samples())
+
+
+def _algorithm_1(
+    scenario: Scenario, run: RunDir, options: CheckOptions, tell: Listener
+) -> dict[str, Any]:
     started = time.perf_counter()
     controller = scenario.controller.initial()
     model = exact_model(scenario)
     pool: list[Trace] = []
     iterations: list[dict[str, Any]] = []
     status, reason = "failure", "max_iterations"
-    tell = on_phase or (lambda phase, k, record: None)
     for k in range(1, options.max_iterations + 1):
         step = _Iteration(scenario, run, k, options, tell)
         record = step.synthesis(model, controller)

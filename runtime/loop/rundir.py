@@ -76,3 +76,11 @@ class RunDir:
             raise CegisError(
                 f"{self.root}: cannot resume, the stored run differs in {', '.join(keys)}"
             )
+
+
+def model_regions(record: dict[str, Any]) -> int | str:
+    """Clusters and miss regions of an iteration record's learned model ("-" without one)."""
+    model = record.get("model")
+    if not model:
+        return "-"
+    return sum(o["clusters"] + o["miss_regions"] for o in model["outputs"].values())

@@ -12,7 +12,7 @@ from typing import Any
 from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.loop.classify import CLASSES
-from cegis.runtime.loop.rundir import RESULT, read_json
+from cegis.runtime.loop.rundir import RESULT, model_regions, read_json
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.surrogate.describe import describe
@@ -189,12 +189,7 @@ def _iteration_table(iterations: list[dict[str, Any]]) -> str:
         synthesis = it["synthesis"]
         falsified = it.get("falsification", {})
         found = it.get("counterexamples")
-        model = it.get("model")
-        clusters = (
-            sum(o["clusters"] + o["miss_regions"] for o in model["outputs"].values())
-            if model
-            else "-"
-        )
+        clusters = model_regions(it)
         classes = it.get("classification")
         cells = [
             str(it["iteration"]),

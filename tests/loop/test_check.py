@@ -220,3 +220,11 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, words):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0]
+
+
+def test_a_run_that_cannot_start_its_campaign_leaves_nothing_behind(scenario, tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["check", str(scenario), "--out", str(out), "--executor", "dask", "--scheduler"]
+    assert main([*argv, "tcp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "cannot reach" in err[-1] and not out.exists()
