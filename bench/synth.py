@@ -5,7 +5,7 @@
 
 For each scenario and error model (exact perception, E = 0, or the hand-made 5-cluster models
 in bench/models/, written after NOTES.md's measurements of the two detectors):
-- the grid: every point of an N x N grid over the controller box, judged by the attack
+- the grid: every point of an grid of N points per parameter over the controller box, judged by the attack
   (`Attack` with structured-scenario seed 1, random-scenario seed 5), `chunk` points at a time;
 - synthesis with `select robust` (so that its robustness compares with the grid's best), then
   its p judged by that same attack;
@@ -68,6 +68,7 @@ def run(name: str, model_name: str, args: argparse.Namespace) -> dict:
         row["grid_time"] = time.perf_counter() - started
         row["grid_feasible"] = int(table.feasible.sum())
         row["grid_points"] = len(table.points)
+        row["grid_shape"] = " x ".join([str(args.grid)] * len(problem.controller))
         row["grid_best"] = float(table.worst[table.best])
         row["grid_p"] = _shown(scenario, table.points[table.best])
     started = time.perf_counter()
@@ -93,7 +94,7 @@ def report(row: dict, args: argparse.Namespace) -> None:
     print(f"\n{row['problem']}, model {row['model']} (perception {args.perception})")
     if "grid_time" in row:
         print(
-            f"  grid {args.grid}x{args.grid}: {row['grid_time']:.1f} s, "
+            f"  grid {row['grid_shape']}: {row['grid_time']:.1f} s, "
             f"{row['grid_feasible']}/{row['grid_points']} feasible, "
             f"best {row['grid_p']} worst-case robustness {row['grid_best']:.5g}"
         )
