@@ -3,10 +3,12 @@
     python bench/synth.py [--problems lane,braking] [--models exact,5] [--perception episode]
                           [--grid 21] [--chunk 8] [--skip-grid]
 
-For each scenario and error model (exact perception, E = 0, or the hand-made 5-cluster models
-in bench/models/, written after NOTES.md's measurements of the two detectors):
-- the grid: every point of an grid of N points per parameter over the controller box, judged by the attack
-  (`Attack` with structured-scenario seed 1, random-scenario seed 5), `chunk` points at a time;
+For each scenario and error model (exact perception, E = 0, the hand-made 5-cluster models
+in bench/models/, written after NOTES.md's measurements of the two detectors, or the path of a
+model.json, for example one a `cegis check` run learned):
+- the grid: every point of a grid of N points per parameter over the controller box, judged by
+  the attack (`Attack` with structured-scenario seed 1, random-scenario seed 5), `chunk` points
+  at a time;
 - synthesis with `select robust` (so that its robustness compares with the grid's best), then
   its p judged by that same attack;
 - synthesis with the scenario's own settings (`select nearest` by default) from the template's
@@ -28,6 +30,7 @@ import torch
 
 ROOT = Path(__file__).resolve().parent.parent
 GOALS = {"exact": 20.0, "5": 60.0}
+LEARNED_GOAL = 60.0
 
 
 def _problem(name: str, model_name: str, perception: str):
@@ -39,7 +42,9 @@ def _problem(name: str, model_name: str, perception: str):
         scenario, synthesize=dataclasses.replace(scenario.synthesize, perception=perception)
     )
     model = None
-    if model_name != "exact":
+    if model_name.endswith(".json"):
+        model = load_model(Path(model_name))
+    elif model_name != "exact":
         model = load_model(ROOT / "bench" / "models" / f"{name}_{model_name}.json")
     return scenario, model
 
@@ -90,7 +95,7 @@ def run(name: str, model_name: str, args: argparse.Namespace) -> dict:
 
 
 def report(row: dict, args: argparse.Namespace) -> None:
-    goal = GOALS[row["model"]]
+    goal = GOALS.get(row["model"], LEARNED_GOAL)
     print(f"\n{row['problem']}, model {row['model']} (perception {args.perception})")
     if "grid_time" in row:
         print(

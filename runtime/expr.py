@@ -277,44 +277,70 @@ _COMPARISONS = {
 }
 
 
+#: An expression compiled against one backend: its value in an environment.
+Compiled = Callable[[Mapping[str, Any]], Any]
+
+
 def evaluate(expr: Expr, env: Mapping[str, Any], backend: Backend = NUMPY) -> Any:
     """Value of `expr` with names bound by `env` (scalars or arrays, broadcast elementwise).
 
     Constants (`pi`, `inf`) are found when `env` does not bind the name. An unbound name raises
     KeyError: lang/'s checker guarantees that compiled expressions only use names in scope.
     """
+    return compile_expr(expr, backend)(env)
+
+
+def compile_expr(expr: Expr, backend: Backend = NUMPY) -> Compiled:
+    """`expr` as a function of its environment, with the same values as `evaluate`: the tree is
+    walked once, so loops that evaluate the same expression at every step (rollouts, the RK4
+    substeps) pay only for the operations."""
     match expr:
         case Num(value):
-            return value
+            return lambda env: value
+        case Name(id) if id in CONSTANTS:
+            constant = CONSTANTS[id]
+            return lambda env: env.get(id, constant)
         case Name(id):
-            if id in env:
-                return env[id]
-            return CONSTANTS[id]
+            return lambda env: env[id]
         case Unary("-", arg):
-            return -backend.asarray(evaluate(arg, env, backend))
+            asarray, inner = backend.asarray, compile_expr(arg, backend)
+            return lambda env: -asarray(inner(env))
         case Unary("not", arg):
-            return backend.logical_not(evaluate(arg, env, backend))
+            return _apply(backend.logical_not, (arg,), backend)
         case Binary("^", left, right):
-            return backend.power(evaluate(left, env, backend), evaluate(right, env, backend))
+            return _apply(backend.power, (left, right), backend)
         case Binary(op, left, right):
-            return _ARITHMETIC[op](
-                backend.asarray(evaluate(left, env, backend)), evaluate(right, env, backend)
-            )
+            asarray, arithmetic = backend.asarray, _ARITHMETIC[op]
+            a, b = compile_expr(left, backend), compile_expr(right, backend)
+            return lambda env: arithmetic(asarray(a(env)), b(env))
         case Compare(op, left, right):
-            return backend.compare(op, evaluate(left, env, backend), evaluate(right, env, backend))
+            compare = backend.compare
+            a, b = compile_expr(left, backend), compile_expr(right, backend)
+            return lambda env: compare(op, a(env), b(env))
         case Logic("and", left, right):
-            return backend.logical_and(evaluate(left, env, backend), evaluate(right, env, backend))
+            return _apply(backend.logical_and, (left, right), backend)
         case Logic("or", left, right):
-            return backend.logical_or(evaluate(left, env, backend), evaluate(right, env, backend))
+            return _apply(backend.logical_or, (left, right), backend)
         case Call(fn, args):
-            return getattr(backend, fn)(*(evaluate(a, env, backend) for a in args))
+            return _apply(getattr(backend, fn), args, backend)
         case IfElse(cond, then, otherwise):
-            return backend.where(
-                evaluate(cond, env, backend),
-                evaluate(then, env, backend),
-                evaluate(otherwise, env, backend),
-            )
+            return _apply(backend.where, (cond, then, otherwise), backend)
     raise TypeError(f"not an expression: {expr!r}")
+
+
+def _apply(op: Callable[..., Any], args: tuple[Expr, ...], backend: Backend) -> Compiled:
+    """`op` of the arguments' values, the arguments evaluated left to right."""
+    parts = tuple(compile_expr(a, backend) for a in args)
+    if len(parts) == 1:
+        (a,) = parts
+        return lambda env: op(a(env))
+    if len(parts) == 2:
+        a, b = parts
+        return lambda env: op(a(env), b(env))
+    if len(parts) == 3:
+        a, b, c = parts
+        return lambda env: op(a(env), b(env), c(env))
+    return lambda env: op(*(part(env) for part in parts))
 
 
 def free_names(expr: Expr) -> set[str]:

@@ -15,7 +15,6 @@ Runge-Kutta substeps; a sample is taken every step, t = 0 .. horizon, like the s
 from __future__ import annotations
 
 import math
-from collections import ChainMap
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
@@ -30,12 +29,14 @@ from cegis.runtime.expr import (
     Binary,
     Call,
     Compare,
+    Compiled,
     Expr,
     IfElse,
     Logic,
     Name,
     Num,
     Unary,
+    compile_expr,
     evaluate,
     free_names,
 )
@@ -52,9 +53,16 @@ def apply_law(
     """pi(p, y): the law's assignments in order, each written into `env` (later ones read the
     earlier ones); returns the values assigned. `env` holds the parameters and estimates."""
     values = {}
-    for name, expr in template.law:
-        env[name] = values[name] = evaluate(expr, env, backend)
+    for name, law in _compiled_law(template.law, backend):
+        env[name] = values[name] = law(env)
     return values
+
+
+@cache
+def _compiled_law(
+    law: tuple[tuple[str, Expr], ...], backend: Backend
+) -> tuple[tuple[str, Compiled], ...]:
+    return tuple((name, compile_expr(expr, backend)) for name, expr in law)
 
 
 def control_names(scenario: Scenario) -> tuple[str, ...]:
@@ -91,14 +99,14 @@ def integrate(
 ) -> dict[str, Any]:
     """x(t + dt) from x(t) = `state` under f_M, with `env` (controls, estimates, parameters) and
     the disturbance w (added to each state's right-hand side) held over the step."""
-    held, rhs = _held_apart(tuple(dynamics), frozenset(state))
-    base = ChainMap({key: evaluate(expr, env, backend) for key, expr in held}, env)
+    held, rhs = _compiled_dynamics(tuple(dynamics), frozenset(state), backend)
+    base = {**env, **{key: value(env) for key, value in held}}
     names = tuple(name for name, _ in rhs)
     h = dt / RK4_SUBSTEPS
 
     def derivative(point: Mapping[str, Any]) -> dict[str, Any]:
-        scope = base.new_child(point)
-        out = {name: evaluate(expr, scope, backend) for name, expr in rhs}
+        scope = {**base, **point}
+        out = {name: value(scope) for name, value in rhs}
         if disturbance is not None:
             out = {s: out[s] + disturbance[s] if s in disturbance else out[s] for s in names}
         return out
@@ -111,6 +119,18 @@ def integrate(
         k4 = derivative({s: x[s] + h * k3[s] for s in names})
         x = {s: x[s] + h / 6 * (k1[s] + 2 * k2[s] + 2 * k3[s] + k4[s]) for s in names}
     return x
+
+
+@cache
+def _compiled_dynamics(
+    dynamics: tuple[Dynamics, ...], states: frozenset[str], backend: Backend
+) -> tuple[tuple[tuple[str, Compiled], ...], tuple[tuple[str, Compiled], ...]]:
+    """`_held_apart`'s two parts compiled against `backend`."""
+    held, rhs = _held_apart(dynamics, states)
+    return (
+        tuple((name, compile_expr(expr, backend)) for name, expr in held),
+        tuple((name, compile_expr(expr, backend)) for name, expr in rhs),
+    )
 
 
 @cache

@@ -1,7 +1,9 @@
-"""Case study II as the paper tells it, on the shipped scenarios/braking.scn: the final controller
-(p1 = 16.5 m, p2 = 7.6 m/s) stops safely in front of the cones without being rear-ended, while
-the first synthesized one (p1 = 25 m, p2 = 7.02 m/s), fooled by a broken car of the cones'
-colour, brakes early and is rear-ended."""
+"""The world of case study II behaves as the paper tells it, on two episodes of the shipped
+scenarios/braking.scn (defaults, p3 at its initial 1.5 m): the paper's final controller (p1 =
+16.5 m, p2 = 7.6 m/s) stops in front of the cones without being rear-ended when the broken car
+is blue (hue 0.6), while the first one (p1 = 25 m, p2 = 7.02 m/s), fooled by an orange broken
+car, brakes early and is rear-ended. Which controller the loop reaches on this world is
+docs/case-studies.md's subject, not this file's."""
 
 from pathlib import Path
 
