@@ -167,6 +167,7 @@ def torch_backend(temperature: float | None = None) -> Backend:
 
     ops: dict[str, Callable[..., Any]] = {
         "asarray": tensor,
+        "constant": lambda x: torch.tensor(x, dtype=torch.float64),
         "abs": lambda x: torch.abs(tensor(x)),
         "min": _reduce(pair(torch.minimum)),
         "max": _reduce(pair(torch.maximum)),
@@ -296,7 +297,8 @@ def compile_expr(expr: Expr, backend: Backend = NUMPY) -> Compiled:
     substeps) pay only for the operations."""
     match expr:
         case Num(value):
-            return lambda env: value
+            number = backend.ops.get("constant", float)(value)
+            return lambda env: number
         case Name(id) if id in CONSTANTS:
             constant = CONSTANTS[id]
             return lambda env: env.get(id, constant)
