@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -142,8 +143,10 @@ NUMPY = Backend(
 )
 
 
+@cache
 def torch_backend(temperature: float | None = None) -> Backend:
-    """The torch backend (imported on first use: lang/ and plain simulation never need torch).
+    """The torch backend (imported on first use: lang/ and plain simulation never need torch),
+    one per temperature, so that what is compiled against it is compiled once.
 
     Exact when `temperature` is None. With a temperature T > 0 it is smooth, for gradient-based
     synthesis only: comparisons give a degree of truth in [0, 1] (a sigmoid), `and`/`or`/`not`
