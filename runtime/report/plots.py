@@ -101,7 +101,7 @@ def plot_traces(scenario: Scenario, traces: Sequence[Trace], title: str, path: P
                 ax.axhspan(value, max(high, value), color=colour, alpha=0.08)
             elif invariant and op in (">", ">="):
                 ax.axhspan(min(low, value), value, color=colour, alpha=0.08)
-            if spec not in labelled:
+            if spec not in labelled and low <= value <= high:  # a bound out of view: no label
                 labelled.add(spec)
                 ax.annotate(
                     spec,
