@@ -4,14 +4,17 @@ it writes.
 Reading: only regular files (a FIFO would hang the reader, /dev/zero would fill the memory),
 at most `limit` bytes, opened without blocking; every failure is a one-line `FileError` that
 says why without quoting the file's contents. Writing: an output file must not be a directory
-or a special file and its folder must exist; an output folder must not be a file.
+or a special file and its folder must exist; an output folder must not be a file; a JSON record
+is written whole or not at all (`write_json`).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 from pathlib import Path
+from typing import Any
 
 from cegis.diagnostics import CegisError
 
@@ -91,3 +94,15 @@ def output_folder(path: str | os.PathLike[str], flag: str) -> Path:
                 raise CegisError(f"{flag}: cannot write in {part}")
             break
     return out
+
+
+def write_json(path: Path, record: Any) -> None:
+    """Write `record` as indented JSON, atomically: a crash leaves the old file or the new one,
+    never half of one (NaN and infinities are refused)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as handle:
+        handle.write(json.dumps(record, indent=2, allow_nan=False) + "\n")
+        handle.flush()
+        os.fsync(handle.fileno())
+    tmp.replace(path)

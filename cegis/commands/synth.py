@@ -10,12 +10,12 @@ input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -61,11 +61,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         progress.close()
     record = result.to_json(scenario)
-    out.mkdir(parents=True, exist_ok=True)
     path = out / "synthesis.json"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
-    tmp.replace(path)
+    write_json(path, record)
     _print(record, path)
     return 0 if result.success else 1
 

@@ -27,11 +27,12 @@ from typing import Any
 
 import numpy as np
 
+from cegis.files import write_json
 from cegis.runtime.falsify.campaign import CampaignConfig
 from cegis.runtime.falsify.run import Execution, falsify
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.loop.classify import classify, count
-from cegis.runtime.loop.rundir import RESULT, RunDir, read_json, write_json
+from cegis.runtime.loop.rundir import RESULT, RunDir, read_json
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import run_episode
 from cegis.runtime.surrogate.coverage import coverage

@@ -14,25 +14,14 @@ at any moment resumes from the last file that exists.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import write_json
 
 CONFIG = "check.json"
 RESULT = "result.json"
-
-
-def write_json(path: Path, record: Any) -> None:
-    """Write `record` as indented JSON, atomically (NaN and infinities are refused)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as handle:
-        handle.write(json.dumps(record, indent=2, allow_nan=False) + "\n")
-        handle.flush()
-        os.fsync(handle.fileno())
-    tmp.replace(path)
 
 
 def read_json(path: Path) -> Any | None:

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from cegis.diagnostics import CegisError
+from cegis.files import write_json
 
 FORMAT = "cegis-error-model"
 VERSION = 1
@@ -251,10 +252,7 @@ class ErrorModel:
 
     def save(self, path: str | Path) -> None:
         """Write the JSON file atomically (a crash never leaves half a model)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(self.to_json(), indent=2, allow_nan=False) + "\n")
-        tmp.replace(path)
+        write_json(Path(path), self.to_json())
 
 
 def load(path: str | Path) -> ErrorModel:

@@ -173,19 +173,20 @@ class ErrorLearner:
                 break
         worst, chosen, assignment = best
         if self.clusters == 0 and chosen and worst > self.bound:
-            assignment = self._refine(features, X, e, assignment)
-            chosen = int(assignment.max()) + 1
-            tried[chosen] = max(self._widths(assignment, X, e))
+            assignment, widths = self._refine(features, X, e, assignment)
+            chosen = len(widths)
+            tried[chosen] = max(widths)
         return assignment, tried, chosen
 
     def _refine(
         self, features: np.ndarray, X: np.ndarray, e: np.ndarray, assignment: np.ndarray
-    ) -> np.ndarray:
+    ) -> tuple[np.ndarray, list[float]]:
         """Split the clusters whose band misses the bound, the widest first, each in two by the
         same method on its own points, while the total stays within `max_clusters`; a split is
         kept only if it narrows the bands over those points (their mean width, the LP's
-        objective). A global number of clusters cannot isolate a few points where the error
-        jumps (a lane detector switching lines), a local split can."""
+        objective). Returns the labels and each cluster's mean band width. A global number of
+        clusters cannot isolate a few points where the error jumps (a lane detector switching
+        lines), a local split can."""
         assignment = assignment.copy()
         widths = self._widths(assignment, X, e)
         settled: set[int] = set()
@@ -206,7 +207,7 @@ class ErrorLearner:
                 continue
             assignment[members[halves == 1]] = len(widths)
             widths[j], widths = parts[0], [*widths, parts[1]]
-        return assignment
+        return assignment, widths
 
     @staticmethod
     def _widths(assignment: np.ndarray, X: np.ndarray, e: np.ndarray) -> list[float]:

@@ -250,11 +250,13 @@ def replay(scenario: Scenario, trace: Trace, controller: Mapping[str, float]) ->
             )
             errors[relation.output] = np.where(recorded == math.inf, math.inf, recorded - nominal)
 
+    nominals = {r.output: compile_expr(r.nominal) for r in surrogate.perceive}
+
     def perceive(i: int, x: Mapping[str, Any]) -> dict[str, Any]:
         scope = {**params, **x}
         out = {}
         for relation in surrogate.perceive:
-            value = evaluate(relation.nominal, scope)
+            value = nominals[relation.output](scope)
             if relation.output in errors:
                 value = value + errors[relation.output][i]
             out[relation.output] = float(value)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from cegis.runtime.expr import NUMPY, Backend, evaluate
+from cegis.runtime.expr import NUMPY, Backend, compile_expr, evaluate
 from cegis.runtime.mtl import torch_monitor
 from cegis.runtime.surrogate.error_model import OutputModel
 from cegis.runtime.surrogate.rollout import rollout
@@ -74,12 +74,12 @@ def closed_loop(
         env[p.name] = controllers[:, j]
     zeros = torch.zeros(batch, dtype=torch.float64) if torch_mode else np.zeros(batch)
     initial = {s: evaluate(surrogate.initial[s], params, backend) + zeros for s in surrogate.state}
-    relations = surrogate.perceive
+    relations = [(r, compile_expr(r.nominal, backend)) for r in surrogate.perceive]
 
     def perceive(i: int, x: Mapping[str, Array]) -> dict[str, Array]:
         out = {}
-        for relation in relations:
-            value = evaluate(relation.nominal, x, backend) + zeros
+        for relation, nominal in relations:
+            value = nominal(x) + zeros
             model = problem.models.get(relation.output)
             if model is not None:
                 value = _perceived(model, value, x, arrays, relation.output, i, torch_mode)

@@ -173,5 +173,5 @@ def test_clusters_that_miss_the_bound_are_split_until_they_meet_it():
     features = np.column_stack([X / X.std(axis=0), e / e.std()])
     widths = learner._widths(np.zeros(600, dtype=int), X, e)
     assert widths[0] > 1.7
-    refined = learner._refine(features, X, e, np.zeros(600, dtype=int))
+    refined, _ = learner._refine(features, X, e, np.zeros(600, dtype=int))
     assert refined.max() + 1 <= 12 and max(learner._widths(refined, X, e)) <= 0.1
