@@ -4,19 +4,21 @@ Each command module defines `add_arguments(parser)` and `run(args) -> int`. Modu
 only when their subcommand runs, so `cegis lint` never pays for torch or pybullet.
 Exit codes: 0 success, 1 findings or violations (as each command says), 2 bad input, 3 no
 verdict (a run that could not decide: every simulation of a campaign failed, an episode ended
-in an error).
+in an error); 141 when the reader of the output went away (`| head`).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
 from cegis.diagnostics import CegisError
 
 NO_VERDICT = 3  # the exit status of a run that reached no verdict
+BROKEN_PIPE = 141  # a shell's status for a process its reader's exit stopped (128 + SIGPIPE)
 
 # subcommand -> (module in cegis.commands, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -66,7 +68,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             build_parser().print_help()
             return 2
-        return int(_command_module(args._module).run(args))
+        code = int(_command_module(args._module).run(args))
+        sys.stdout.flush()  # a closed pipe shows here, where it is handled, not at exit
+        return code
     except CegisError as error:
         for line in error.lines():
             print(line, file=sys.stderr)
@@ -74,3 +78,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("cegis: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (`cegis model show ... | head`): stop quietly, as Unix tools do;
+        # stdout goes to /dev/null so that the interpreter's final flush raises nothing more.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return BROKEN_PIPE

@@ -1,8 +1,12 @@
 """The CLI's contract: `main(argv) -> int`, one-line usage errors with exit 2."""
 
+import os
+import subprocess
+import sys
+
 import pytest
 
-from cegis.cli import COMMANDS, main
+from cegis.cli import BROKEN_PIPE, COMMANDS, main
 
 
 def test_help_lists_every_subcommand(capsys):
@@ -30,3 +34,18 @@ def test_unknown_subcommand_is_a_one_line_usage_error(capsys):
 
 def test_no_subcommand_exits_2(capsys):
     assert main([]) == 2
+
+
+def test_a_reader_that_goes_away_stops_the_output_quietly(tmp_path):
+    # `cegis lint FILE | head`: the pipe closes before cegis has written everything.
+    bad = tmp_path / "bad.scn"
+    bad.write_text("scenario x\nparam a = Range(1\n")
+    read, write = os.pipe()
+    os.close(read)
+    code = f"import sys; from cegis.cli import main; sys.exit(main(['lint', {str(bad)!r}]))"
+    done = subprocess.run(
+        [sys.executable, "-c", code], stdout=write, stderr=subprocess.PIPE, text=True
+    )
+    os.close(write)
+    assert done.returncode == BROKEN_PIPE
+    assert done.stderr == ""
