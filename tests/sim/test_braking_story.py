@@ -1,8 +1,10 @@
-"""The world of case study II behaves as the paper tells it, on two episodes of the shipped
-scenarios/braking.scn (defaults, p3 at its initial 1.5 m): the paper's final controller (p1 =
-16.5 m, p2 = 7.6 m/s) stops in front of the cones without being rear-ended when the broken car
-is blue (hue 0.6), while the first one (p1 = 25 m, p2 = 7.02 m/s), fooled by an orange broken
-car, brakes early and is rear-ended. Which controller the loop reaches on this world is
+"""The world of case study II behaves as the paper tells it, on episodes of the shipped
+scenarios/braking.scn (p3 at its initial 1.5 m): the paper's final controller (p1 = 16.5 m,
+p2 = 7.6 m/s) stops in front of the cones without being rear-ended when the broken car is blue
+(hue 0.6), while the first one (p1 = 25 m, p2 = 7.02 m/s), fooled by an orange broken car (the
+detector reads it near the cones at 0.5-0.8 of their distance), stops early and is rear-ended
+where with a blue car it is not: one of the first controller's counterexamples in run 4 of
+docs/case-studies.md, rounded. Which controller the loop reaches on this world is
 docs/case-studies.md's subject, not this file's."""
 
 from pathlib import Path
@@ -21,9 +23,9 @@ def scenario():
     return load(SCENARIO)
 
 
-def _episode(scenario, car_hue: float, gains: dict[str, float]):
+def _episode(scenario, car_hue: float, gains: dict[str, float], **world: float):
     params = scenario.params.defaults()
-    params["car_hue"] = car_hue
+    params.update(world, car_hue=car_hue)
     return run_episode(scenario, params, gains)
 
 
@@ -37,6 +39,11 @@ def test_the_final_controller_stops_between_the_cones_and_the_follower(scenario)
 
 
 def test_the_first_controller_is_rear_ended_with_an_orange_broken_car(scenario):
-    trace = _episode(scenario, 0.07, {"p1": 25.0, "p2": 7.02})
-    assert trace.signals["d"].min() >= 0.5  # it does stop before the cones...
-    assert trace.signals["d_car"].min() < 0.5  # ...but far too early for the follower
+    world = {"d0": 40.0, "v0": 7.9, "gap0": 10.0, "car_yaw": 0.1, "v_traffic": 9.1}
+    first = {"p1": 25.0, "p2": 7.02}
+    blue = _episode(scenario, 0.6, first, **world)
+    assert blue.signals["d"].min() >= 0.5 and blue.signals["d_car"].min() >= 0.5
+    orange = _episode(scenario, 0.07, first, **world)
+    assert orange.signals["d"].min() >= 0.5  # it does stop before the cones...
+    assert orange.signals["d_car"].min() < 0.5  # ...but too early for the follower
+    assert orange.signals["d"][-1] > blue.signals["d"][-1] + 1.0

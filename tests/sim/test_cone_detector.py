@@ -26,10 +26,12 @@ def test_near_cones_are_found_and_far_ones_missed():
     assert _estimate(model, world, 90.0) == math.inf
 
 
-def test_an_orange_car_behind_the_cones_changes_the_estimate():
+def test_an_orange_car_behind_near_cones_changes_the_estimate():
+    # The paper's insight (a): a broken car of the cones' colour confuses the detector (the
+    # shipped one within about 6 m, docs/case-studies.md), here by more than a metre at 4 m.
     model = shipped_model()
-    blue = _estimate(model, blockade_world(0.6, 0.0, 0.0), 10.0)
-    orange = _estimate(model, blockade_world(0.07, 0.0, 0.0), 10.0)
+    blue = _estimate(model, blockade_world(0.6, 0.0, 0.0), 4.0)
+    orange = _estimate(model, blockade_world(0.07, 0.0, 0.0), 4.0)
     assert orange < blue - 1.0
 
 
