@@ -96,13 +96,15 @@ def integrate(
     dt: float,
     backend: Backend = NUMPY,
     disturbance: Mapping[str, Any] | None = None,
+    substeps: int = RK4_SUBSTEPS,
 ) -> dict[str, Any]:
     """x(t + dt) from x(t) = `state` under f_M, with `env` (controls, estimates, parameters) and
-    the disturbance w (added to each state's right-hand side) held over the step."""
+    the disturbance w (added to each state's right-hand side) held over the step, in `substeps`
+    RK4 substeps."""
     held, rhs = _compiled_dynamics(tuple(dynamics), frozenset(state), backend)
     base = {**env, **{key: value(env) for key, value in held}}
     names = tuple(name for name, _ in rhs)
-    h = dt / RK4_SUBSTEPS
+    h = dt / substeps
 
     def derivative(point: Mapping[str, Any]) -> dict[str, Any]:
         scope = {**base, **point}
@@ -112,7 +114,7 @@ def integrate(
         return out
 
     x = dict(state)
-    for _ in range(RK4_SUBSTEPS):
+    for _ in range(substeps):
         k1 = derivative(x)
         k2 = derivative({s: x[s] + h / 2 * k1[s] for s in names})
         k3 = derivative({s: x[s] + h / 2 * k2[s] for s in names})
@@ -193,11 +195,13 @@ def rollout(
     law_backend: Backend | None = None,
     samples: int | None = None,
     strict: bool = False,
+    substeps: int = RK4_SUBSTEPS,
 ) -> Rollout:
     """Closed loops of the surrogate from x_M(0) = `initial`, with controller and world
     parameters in `env` (scalars or arrays of the batch's shape), for `samples` samples (the
     scenario's by default). The law runs on `law_backend` (a smooth one for gradients), all
-    else on `backend`. `strict` (a single trace): a non-finite actuator value is an error."""
+    else on `backend`. `strict` (a single trace): a non-finite actuator value is an error.
+    `substeps`: RK4 substeps per step (fewer: a cheaper, coarser integration)."""
     surrogate = scenario.surrogate
     law_backend = law_backend or backend
     controls = control_names(scenario)
@@ -220,7 +224,7 @@ def rollout(
         if i + 1 == samples:
             break
         w = disturb(i) if disturb is not None else None
-        x = integrate(surrogate.dynamics, x, scope, scenario.step, backend, w)
+        x = integrate(surrogate.dynamics, x, scope, scenario.step, backend, w, substeps)
     return Rollout({k: backend.stack(v) for k, v in series.items()}, invalid)
 
 

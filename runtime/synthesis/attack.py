@@ -4,7 +4,8 @@ Structured scenarios (corners of X_M^0 with interval ends, all-low, all-high, al
 inf), random ones, then gradient descent of the exact robustness on the continuous choices
 (initial state, band positions, worst-case pushes) from each candidate's worst few scenarios,
 every step judged exactly on numpy. The same `Attack` serves the search, the brute-force grid
-and the benches, so their figures compare.
+and the benches, so their figures compare; the search's takes the descent's gradients from a
+coarser integration (`closed_loop.GRADIENT_SUBSTEPS`), its values exact all the same.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 import torch
 
 from cegis.runtime.expr import torch_backend
+from cegis.runtime.surrogate.rollout import RK4_SUBSTEPS
 from cegis.runtime.synthesis import closed_loop
 from cegis.runtime.synthesis.problem import Problem
 from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
@@ -66,10 +68,14 @@ def merge(a: Found, b: Found) -> Found:
 
 class Attack:
     """attack(controllers, rng): each candidate's worst scenario among the structured ones,
-    `attack` random ones drawn from `rng`, and `attack_steps` gradient steps from its worst few."""
+    `attack` random ones drawn from `rng`, and `attack_steps` gradient steps from its worst few
+    (gradients from rollouts of `substeps` RK4 substeps a step)."""
 
-    def __init__(self, problem: Problem, structured_rng: np.random.Generator) -> None:
+    def __init__(
+        self, problem: Problem, structured_rng: np.random.Generator, substeps: int = RK4_SUBSTEPS
+    ) -> None:
         self.problem = problem
+        self.substeps = substeps
         self.structured = structured(problem, structured_rng)
         self.size = problem.settings.attack
         self.steps = problem.settings.attack_steps
@@ -130,7 +136,7 @@ class Attack:
             arrays["push"].requires_grad_(True)
         backend = torch_backend()
         signals, invalid = closed_loop.closed_loop(
-            self.problem, torch.as_tensor(rows), arrays, backend
+            self.problem, torch.as_tensor(rows), arrays, backend, substeps=self.substeps
         )
         rho = closed_loop.monitor(self.problem, signals, invalid, None).min(-1).values
         finite = torch.isfinite(rho)

@@ -14,11 +14,18 @@ import torch
 from cegis.runtime.expr import NUMPY, Backend, compile_expr, evaluate
 from cegis.runtime.mtl import torch_monitor
 from cegis.runtime.surrogate.error_model import OutputModel
-from cegis.runtime.surrogate.rollout import rollout
+from cegis.runtime.surrogate.rollout import RK4_SUBSTEPS, rollout
 from cegis.runtime.synthesis.problem import Problem
 from cegis.runtime.synthesis.scenarios import Scenarios
 
 Array = Any  # numpy array or torch tensor
+
+#: RK4 substeps of the torch rollouts the search takes its gradients from (the search's LP
+#: steps and its attack's descent): a quarter of the RK4 evaluations (a braking gradient 3.4
+#: times faster), gradients within 0.2% of the 4-substep ones on 95% of braking's (controller,
+#: scenario) pairs (the rest at kinks, where the worst time switches), the attack's signs the
+#: same on 99 to 100% of the choices. Every value the search compares stays exact.
+GRADIENT_SUBSTEPS = 1
 
 
 def exact(problem: Problem, controllers: np.ndarray, scenarios: Scenarios) -> np.ndarray:
@@ -60,9 +67,11 @@ def closed_loop(
     arrays: Mapping[str, Any],
     backend: Backend,
     law_backend: Backend | None = None,
+    substeps: int = RK4_SUBSTEPS,
 ) -> tuple[dict[str, Array], Array]:
     """The rollouts' signals [B, samples] and the invalid mask [B] (a non-finite actuator value
-    or state) for controller rows [B, k] paired with the scenario arrays (numpy or torch)."""
+    or state) for controller rows [B, k] paired with the scenario arrays (numpy or torch), each
+    step integrated in `substeps` RK4 substeps."""
     torch_mode = isinstance(controllers, torch.Tensor)
     scenario = problem.scenario
     surrogate = scenario.surrogate
@@ -94,7 +103,9 @@ def closed_loop(
         def disturb(i: int) -> dict[str, Array]:
             return {s: lo + push[:, i, j] * (hi - lo) for j, (s, (lo, hi)) in enumerate(boxes)}
 
-    result = rollout(scenario, env, initial, perceive, disturb, backend, law_backend)
+    result = rollout(
+        scenario, env, initial, perceive, disturb, backend, law_backend, substeps=substeps
+    )
     invalid = (zeros != 0) | result.invalid
     for name in surrogate.state:
         values = result.signals[name]

@@ -10,7 +10,9 @@ the smooth control law, so that thresholds such as braking's p1 get one), then t
 inside the trust region |d| <= radius and the controller box. The step is kept only if the
 exact merit of the rule improves on every scenario of the set (the radius doubles), else the
 radius shrinks. A ridge, where the worst scenario switches with p, is what plain gradient
-ascent zig-zags on and what the LP follows. All coordinates are in the unit cube of the box.
+ascent zig-zags on and what the LP follows. Where the LP's linearisation fails (a rugged
+landscape: the thresholds of a law make the exact robustness jump between nearby p), a compass
+search on the exact merit polishes each restart. All coordinates are in the unit cube of the box.
 """
 
 from __future__ import annotations
@@ -77,31 +79,67 @@ def screen(
     return units[[0] + order[: problem.settings.restarts - 1]]
 
 
-def refine(problem: Problem, rule: Rule, units: np.ndarray, kept: Scenarios) -> np.ndarray:
-    """Up to `steps` trust-region LP steps of every restart on the scenario set `kept`."""
+def refine(
+    problem: Problem, rule: Rule, units: np.ndarray, kept: Scenarios
+) -> tuple[np.ndarray, np.ndarray]:
+    """Up to `steps` trust-region LP steps of every restart on the scenario set `kept`; the
+    restarts and their exact robustness [R, N, K] on `kept` (the search judges them from it,
+    without rolling them out again)."""
     units = units.copy()
-    values = worst_on(problem, units, kept)
-    merit = rule.merit(units, values.min(-1))
+    rho = pairs(problem, problem.to_box(units), kept)
+    merit = rule.merit(units, rho.min(-1).min(-1))
     radius = np.full(len(units), RADIUS[0])
     lp = _LinearProgram(rule, len(problem.controller), min(ACTIVE, len(kept)))
     for _ in range(problem.settings.steps):
         active = np.flatnonzero(radius >= RADIUS[2])
         if active.size == 0:
             break
-        lowest = np.argsort(values[active], axis=1, kind="stable")[:, : lp.m]
+        values = rho[active].min(-1)
+        lowest = np.argsort(values, axis=1, kind="stable")[:, : lp.m]
         grads = _gradients(problem, units[active], kept, lowest)
-        v = np.take_along_axis(values[active], lowest, 1)
+        v = np.take_along_axis(values, lowest, 1)
         steps = lp.solve(units[active], v, grads, radius[active])
         trial = np.clip(units[active] + steps, 0, 1)
-        trial_values = worst_on(problem, trial, kept)
-        trial_merit = rule.merit(trial, trial_values.min(-1))
+        trial_rho = pairs(problem, problem.to_box(trial), kept)
+        trial_merit = rule.merit(trial, trial_rho.min(-1).min(-1))
         for a, r in enumerate(active):
             if trial_merit[a] > merit[r] + 1e-12:
-                units[r], values[r], merit[r] = trial[a], trial_values[a], trial_merit[a]
+                units[r], rho[r], merit[r] = trial[a], trial_rho[a], trial_merit[a]
                 radius[r] = min(2 * radius[r], RADIUS[1])
             else:
                 radius[r] /= 4
-    return units
+    return units, rho
+
+
+def polish(
+    problem: Problem, rule: Rule, units: np.ndarray, rho: np.ndarray, kept: Scenarios
+) -> tuple[np.ndarray, np.ndarray]:
+    """Up to `steps` polls of a compass search on the exact merit from each restart (robustness
+    [R, N, K] on `kept`): each poll tries a step of its size along +-every axis and moves to the
+    best trial that improves the merit, else halves the size, from the trust region's initial
+    radius to its smallest. Derivative-free, so it climbs where the LP's linearisation fails
+    (jumps); the trials of all restarts are rolled out in one batch."""
+    units, rho = units.copy(), rho.copy()
+    merit = rule.merit(units, rho.min(-1).min(-1))
+    k = units.shape[1]
+    axes = np.vstack([np.eye(k), -np.eye(k)])
+    size = np.full(len(units), RADIUS[0])
+    for _ in range(problem.settings.steps):
+        active = np.flatnonzero(size >= RADIUS[2])
+        if active.size == 0:
+            break
+        trial = np.clip(units[active, None] + size[active, None, None] * axes, 0, 1)
+        trial = trial.reshape(-1, k)
+        trial_rho = pairs(problem, problem.to_box(trial), kept)
+        trial_merit = rule.merit(trial, trial_rho.min(-1).min(-1)).reshape(len(active), -1)
+        best = np.argmax(trial_merit, axis=1)
+        for a, r in enumerate(active):
+            if trial_merit[a, best[a]] > merit[r] + 1e-12:
+                t = a * len(axes) + best[a]
+                units[r], rho[r], merit[r] = trial[t], trial_rho[t], trial_merit[a, best[a]]
+            else:
+                size[r] /= 2
+    return units, rho
 
 
 def _gradients(
@@ -119,6 +157,7 @@ def _gradients(
         arrays,
         torch_backend(),
         torch_backend(problem.settings.temperature),
+        substeps=closed_loop.GRADIENT_SUBSTEPS,
     )
     rho = closed_loop.monitor(problem, signals, invalid, None).min(-1).values
     torch.where(torch.isfinite(rho), rho, torch.zeros_like(rho)).sum().backward()

@@ -1,8 +1,9 @@
 """Robust controller synthesis on the surrogate (the paper's Section IV-A, docs/synthesis.md).
 
-An inner CEGIS: gradient-based search with random restarts optimises p against a finite set of
-scenarios; the attack looks for each candidate's worst scenario; the worst found join the set;
-repeat until no attack finds a scenario its candidate's set did not know (or the budget ends).
+An inner CEGIS: gradient-based search with random restarts, then a derivative-free polish,
+optimises p against a finite set of scenarios; the attack looks for each candidate's worst
+scenario; the worst found join the set; repeat until no attack finds a scenario its candidate's
+set did not know (or the budget ends).
 A declared rule then picks one p among the candidates the attack judged, a soundness check on
 fresh scenarios (their own seed) confirms it, and every reported robustness is exact.
 """
@@ -22,8 +23,9 @@ from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Scenario, SynthesizeSettings
 from cegis.runtime.settings import check_fields
 from cegis.runtime.surrogate.error_model import ErrorModel
+from cegis.runtime.synthesis import closed_loop
 from cegis.runtime.synthesis.attack import Attack, Found, judge, merge, pairs
-from cegis.runtime.synthesis.optimize import Rule, refine, screen
+from cegis.runtime.synthesis.optimize import Rule, polish, refine, screen
 from cegis.runtime.synthesis.problem import Problem, compile_problem
 from cegis.runtime.synthesis.result import SynthesisResult, describe
 from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
@@ -95,7 +97,7 @@ def _synthesize(
     rng = np.random.default_rng(search_seq)
     attack_rng = np.random.default_rng(attack_seq)
     check_rng = np.random.default_rng(check_seq)
-    attack = Attack(problem, rng)
+    attack = Attack(problem, rng, closed_loop.GRADIENT_SUBSTEPS)
     report = progress or (lambda *_: None)
     rule = Rule(problem, current)
 
@@ -106,16 +108,16 @@ def _synthesize(
     verdict: str | None = None
     for iterations in range(1, settings.iterations + 1):
         verdict = None
-        units = refine(problem, rule, units, kept)
-        on_set = judge(pairs(problem, problem.to_box(units), kept), kept)
-        found = attack(problem.to_box(units), attack_rng)
+        units, judged, rho = _candidates(problem, rule, units, kept)
+        on_set = judge(rho, kept)
+        found = attack(problem.to_box(judged), attack_rng)
         attacked += found.tried
         first = len(archive)
         archive += [
-            _Candidate(units[r].copy(), merge(on_set.row(r), found.row(r)))
-            for r in range(len(units))
+            _Candidate(judged[r].copy(), merge(on_set.row(r), found.row(r)))
+            for r in range(len(judged))
         ]
-        new = [r for r in range(len(units)) if found.overall[r] < on_set.overall[r] - NEW]
+        new = [r for r in range(len(judged)) if found.overall[r] < on_set.overall[r] - NEW]
         if new:
             kept = Scenarios.concat([kept, found.worst.take(new)])
         chosen = _select(rule, archive)
@@ -150,6 +152,20 @@ def _synthesize(
         time.monotonic() - started,
         archive,
     )
+
+
+def _candidates(
+    problem: Problem, rule: Rule, units: np.ndarray, kept: Scenarios
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The restarts refined by the LP, then polished: the polished ones (the next iteration's
+    starts), the candidates to attack (the polished ones, and the LP's where the polish moved
+    them: a point polished to the edge of the set's feasible region may fall to the attack
+    where the LP's had slack) and the candidates' exact robustness [R', N, K] on `kept`."""
+    refined, refined_rho = refine(problem, rule, units, kept)
+    polished, rho = polish(problem, rule, refined, refined_rho, kept)
+    moved = np.flatnonzero((polished != refined).any(-1))
+    judged = np.vstack([polished, refined[moved]])
+    return polished, judged, np.concatenate([rho, refined_rho[moved]])
 
 
 def _current(problem: Problem, controller: Mapping[str, float]) -> np.ndarray:
