@@ -117,7 +117,7 @@ def plot_traces(scenario: Scenario, traces: Sequence[Trace], title: str, path: P
         ax.set_ylabel(f"{name} [{unit}]" if unit else name)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
-    note = " (dashed: the perception estimate)" if any(n in estimates for n in names) else ""
+    note = "\n(dashed: the perception estimate)" if any(n in estimates for n in names) else ""
     axes[0, 0].set_title(title + note, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
