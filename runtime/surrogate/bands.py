@@ -99,12 +99,14 @@ def _tight_band(
 
 def _uncrossed(low: Linear, up: Linear, domain: Box) -> tuple[Linear, Linear]:
     """Both ends moved apart by the most they cross at a vertex of `domain` (none when the LP's
-    constraint holds, as it does up to the solver's tolerance or after the box was widened)."""
+    constraint holds, as it does up to the solver's tolerance or after the box was widened),
+    and by one more unit in the last place until they no longer cross: a crossing smaller than
+    the biases' rounding step would otherwise survive the move."""
     corners = domain.vertices()
-    crossing = float(np.max(low(corners) - up(corners)))
-    if crossing <= 0:
-        return low, up
-    return Linear(low.coef, low.bias - crossing), Linear(up.coef, up.bias + crossing)
+    while (crossing := float(np.max(low(corners) - up(corners)))) > 0:
+        low = Linear(low.coef, float(np.nextafter(low.bias - crossing, -np.inf)))
+        up = Linear(up.coef, float(np.nextafter(up.bias + crossing, np.inf)))
+    return low, up
 
 
 def _band_margins(

@@ -38,6 +38,16 @@ def test_the_band_is_uncrossed_at_every_vertex_of_its_box():
     assert (cluster.low(X) <= e).all() and (e <= cluster.up(X)).all()
 
 
+def test_a_band_through_three_points_does_not_cross_by_a_rounding_error():
+    # A plane through three points: low and up are the same plane up to the solver's last bits,
+    # which made them cross by 9e-16 at a corner of the box (found by the property test).
+    X = np.array([[25.5087471, -0.6111908], [33.30516052, 0.55078125], [22.18520355, 1.0]])
+    e = np.array([1.97851562, 3.0, -2.0])
+    cluster, _ = fit_band(X.astype(np.float32).astype(float), e.astype(np.float32).astype(float))
+    corners = cluster.domain.vertices()
+    assert (cluster.low(corners) <= cluster.up(corners)).all()
+
+
 def test_margins_widen_box_and_band_by_their_leave_one_out_gaps():
     X = np.array([[0.0], [1.0], [2.0], [4.0]])
     box = loo_box(X, margin=1.0)
