@@ -58,9 +58,13 @@ class Rule:
         return np.where(worst >= self.margin, -distance, -self.limit - shortfall)
 
 
-def worst_on(problem: Problem, units: np.ndarray, scenarios: Scenarios) -> np.ndarray:
-    """Exact worst robustness [R, N] (minimum over specs) of each unit point on each scenario."""
-    return pairs(problem, problem.to_box(units), scenarios).min(-1)
+def judged(
+    problem: Problem, rule: Rule, units: np.ndarray, scenarios: Scenarios
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each unit point's exact robustness [R, N, K] on each scenario and spec, and its merit
+    under the rule (from its worst case over them all)."""
+    rho = pairs(problem, problem.to_box(units), scenarios)
+    return rho, rule.merit(units, rho.min(-1).min(-1))
 
 
 def screen(
@@ -74,7 +78,7 @@ def screen(
     (scrambled Sobol) points of the box, judged exactly on the scenario set."""
     sobol = qmc.Sobol(len(current), scramble=True, seed=rng).random(SCREEN)
     units = np.vstack([problem.to_unit(current)[None], sobol])
-    merit = rule.merit(units, worst_on(problem, units, kept).min(-1))
+    _, merit = judged(problem, rule, units, kept)
     order = [int(i) for i in np.argsort(-merit, kind="stable") if i != 0]
     return units[[0] + order[: problem.settings.restarts - 1]]
 
@@ -86,8 +90,7 @@ def refine(
     restarts and their exact robustness [R, N, K] on `kept` (the search judges them from it,
     without rolling them out again)."""
     units = units.copy()
-    rho = pairs(problem, problem.to_box(units), kept)
-    merit = rule.merit(units, rho.min(-1).min(-1))
+    rho, merit = judged(problem, rule, units, kept)
     radius = np.full(len(units), RADIUS[0])
     lp = _LinearProgram(rule, len(problem.controller), min(ACTIVE, len(kept)))
     for _ in range(problem.settings.steps):
@@ -100,8 +103,7 @@ def refine(
         v = np.take_along_axis(values, lowest, 1)
         steps = lp.solve(units[active], v, grads, radius[active])
         trial = np.clip(units[active] + steps, 0, 1)
-        trial_rho = pairs(problem, problem.to_box(trial), kept)
-        trial_merit = rule.merit(trial, trial_rho.min(-1).min(-1))
+        trial_rho, trial_merit = judged(problem, rule, trial, kept)
         for a, r in enumerate(active):
             if trial_merit[a] > merit[r] + 1e-12:
                 units[r], rho[r], merit[r] = trial[a], trial_rho[a], trial_merit[a]
@@ -130,8 +132,8 @@ def polish(
             break
         trial = np.clip(units[active, None] + size[active, None, None] * axes, 0, 1)
         trial = trial.reshape(-1, k)
-        trial_rho = pairs(problem, problem.to_box(trial), kept)
-        trial_merit = rule.merit(trial, trial_rho.min(-1).min(-1)).reshape(len(active), -1)
+        trial_rho, trial_merit = judged(problem, rule, trial, kept)
+        trial_merit = trial_merit.reshape(len(active), -1)
         best = np.argmax(trial_merit, axis=1)
         for a, r in enumerate(active):
             if trial_merit[a, best[a]] > merit[r] + 1e-12:
