@@ -31,9 +31,9 @@ def main() -> int:
     parser.add_argument("--method", choices=("gmm", "kmeans"))
     args = parser.parse_args()
 
-    from cegis.runtime.surrogate.data import point_sets
-    from cegis.runtime.surrogate.learn import fit_model
-    from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
+    from cegis.runtime.learning.data import point_sets
+    from cegis.runtime.learning.learn import fit_model
+    from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
     folder = Path(args.run) if args.run else _campaign()
     run = read_run(folder)

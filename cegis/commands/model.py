@@ -63,10 +63,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from cegis.runtime.surrogate.describe import describe
+    from cegis.runtime.learning.describe import describe
+    from cegis.runtime.learning.learn import fit_model
+    from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
     from cegis.runtime.surrogate.error_model import ErrorModel
-    from cegis.runtime.surrogate.learn import fit_model
-    from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
 
     out = Path(args.out)
     if not out.parent.is_dir():
@@ -91,10 +91,10 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from cegis.runtime.surrogate.coverage import coverage
-    from cegis.runtime.surrogate.describe import describe
+    from cegis.runtime.learning.coverage import coverage
+    from cegis.runtime.learning.describe import describe
+    from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
     from cegis.runtime.surrogate.error_model import load
-    from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
 
     if args.include_safe and not args.against:
         raise CegisError("--include-safe needs --against RUN_DIR")
@@ -130,9 +130,9 @@ def _show(args: argparse.Namespace) -> int:
 
 def _plot(args: argparse.Namespace) -> int:
     from cegis.lang import load as load_scenario
+    from cegis.runtime.learning.plots import plot_model
+    from cegis.runtime.learning.runs import read_run, run_traces
     from cegis.runtime.surrogate.error_model import load
-    from cegis.runtime.surrogate.plots import plot_model
-    from cegis.runtime.surrogate.runs import read_run, run_traces
 
     model = load(args.model)
     source = model.provenance.get("scenario", {}).get("path")

@@ -31,14 +31,14 @@ from cegis.files import write_json
 from cegis.runtime.falsify.campaign import CampaignConfig
 from cegis.runtime.falsify.run import Execution, falsify
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.learning.coverage import coverage
+from cegis.runtime.learning.data import exact_model
+from cegis.runtime.learning.learn import fit_model
 from cegis.runtime.loop.classify import classify, count
 from cegis.runtime.loop.rundir import RESULT, RunDir, read_json
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import run_episode
-from cegis.runtime.surrogate.coverage import coverage
-from cegis.runtime.surrogate.data import exact_model
 from cegis.runtime.surrogate.error_model import ErrorModel, load
-from cegis.runtime.surrogate.learn import fit_model
 from cegis.runtime.synthesis.progress import SynthesisProgress
 from cegis.runtime.synthesis.search import synthesize
 from cegis.runtime.trace import Trace

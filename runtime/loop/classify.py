@@ -20,9 +20,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
+from cegis.runtime.learning.coverage import coverage
 from cegis.runtime.mtl.monitor import evaluate_specs
 from cegis.runtime.scenario import Scenario
-from cegis.runtime.surrogate.coverage import coverage
 from cegis.runtime.surrogate.error_model import ErrorModel
 from cegis.runtime.surrogate.rollout import replay
 from cegis.runtime.trace import Trace

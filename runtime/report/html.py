@@ -11,11 +11,11 @@ from typing import Any
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.learning.describe import describe
 from cegis.runtime.loop.classify import CLASSES
 from cegis.runtime.loop.rundir import RESULT, model_regions, read_json
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
-from cegis.runtime.surrogate.describe import describe
 from cegis.runtime.surrogate.error_model import load
 from cegis.runtime.trace import Trace
 
@@ -101,7 +101,7 @@ def _worst_traces(root: Path, k: int) -> list[Trace]:
 def _model_images(
     root: Path, scenario: Scenario, iterations: list[dict[str, Any]], plots: Path
 ) -> list[tuple[int, list[Path]]]:
-    from cegis.runtime.surrogate.plots import plot_model
+    from cegis.runtime.learning.plots import plot_model
 
     out = []
     pool: list[Trace] = []  # Xi*: the counterexamples up to each iteration

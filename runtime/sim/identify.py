@@ -15,27 +15,18 @@ lane detector failed and that left the road is not a kinematic bicycle on the ro
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from cegis.runtime.expr import Compare, evaluate, free_names
-from cegis.runtime.falsify.samplers import RandomSampler
-from cegis.runtime.mtl.formula import (
-    UNBOUNDED,
-    Always,
-    And,
-    Const,
-    Formula,
-    Not,
-    Or,
-    Predicate,
-)
+from cegis.runtime.cube import CubeEncoding
+from cegis.runtime.mtl.formula import Formula
 from cegis.runtime.mtl.formula import to_text as formula_text
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 from cegis.runtime.surrogate.rollout import integrate
+from cegis.runtime.surrogate.safe_set import counted, safe_set
 from cegis.runtime.trace import Trace
 
 
@@ -95,10 +86,10 @@ def sample_traces(
     """`episodes` simulator traces with random parameters and controller gains (uniform in
     their bounds, or the template's initial values)."""
     rng = np.random.default_rng(seed)
-    draws = RandomSampler(scenario.params, rng)  # shares rng with the gains below
+    cube = CubeEncoding(scenario.params)  # uniform in the cube: draws from the distributions
     traces = []
     for i in range(episodes):
-        params = draws.propose(1)[0]
+        (params,) = cube.decode_all(cube.snap(rng.random((1, cube.dim))))  # rng shared with gains
         gains = {p.name: float(rng.uniform(p.low, p.high)) for p in scenario.controller.params}
         if not random_gains:
             gains = scenario.controller.initial()
@@ -106,47 +97,6 @@ def sample_traces(
         if progress:
             progress(i + 1, episodes)
     return traces
-
-
-def safe_set(scenario: Scenario) -> tuple[Formula, ...]:
-    """The state invariants of phi_M: `always P` (from time 0, unbounded) among the surrogate's
-    specs, where P is a Boolean combination of predicates on the surrogate's states."""
-    states = set(scenario.surrogate.state)
-    found = []
-    for spec in scenario.surrogate.specs:
-        formula = spec.formula
-        if (
-            isinstance(formula, Always)
-            and formula.interval.lo == 0
-            and formula.interval.hi == UNBOUNDED.hi
-            and _is_state_formula(formula.arg, states)
-        ):
-            found.append(formula.arg)
-    return tuple(found)
-
-
-def _is_state_formula(formula: Formula, states: set[str]) -> bool:
-    if isinstance(formula, Const):
-        return True
-    if isinstance(formula, Predicate):
-        return (free_names(formula.left) | free_names(formula.right)) <= states
-    if isinstance(formula, Not):
-        return _is_state_formula(formula.arg, states)
-    if isinstance(formula, (And, Or)):
-        return _is_state_formula(formula.left, states) and _is_state_formula(formula.right, states)
-    return False
-
-
-def _holds(formula: Formula, env: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Pointwise truth of a state formula over the samples in `env`."""
-    if isinstance(formula, Const):
-        return np.full(len(next(iter(env.values()))), formula.value)
-    if isinstance(formula, Predicate):
-        return np.asarray(evaluate(Compare(formula.op, formula.left, formula.right), env))
-    if isinstance(formula, Not):
-        return ~_holds(formula.arg, env)
-    combine = np.logical_and if isinstance(formula, And) else np.logical_or
-    return combine(_holds(formula.left, env), _holds(formula.right, env))
 
 
 def region_text(scenario: Scenario, restrict: bool = True) -> str:
@@ -167,20 +117,6 @@ def one_step_disturbance(
     with np.errstate(all="ignore"):
         x = integrate(scenario.surrogate.dynamics, now, env, scenario.step)
     return {s: (after[s] - x[s]) / scenario.step for s in states}
-
-
-def counted(scenario: Scenario, trace: Trace, invariants: tuple[Formula, ...]) -> int:
-    """How many of `trace`'s transitions lie before its first state outside `invariants`
-    (x(i) and x(i+1) both inside)."""
-    n = trace.length
-    inside = np.ones(n, dtype=bool)
-    if invariants:
-        env = {s: trace.signals[s] for s in scenario.surrogate.state}
-        with np.errstate(all="ignore"):
-            for formula in invariants:
-                inside &= _holds(formula, env)
-    first_out = int(np.argmin(inside)) if not inside.all() else n
-    return max(first_out - 1, 0)
 
 
 def _transitions(scenario: Scenario, traces: list[Trace], invariants: tuple[Formula, ...]):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.falsify.encoding import CubeEncoding
+from cegis.runtime.cube import CubeEncoding
 from cegis.runtime.falsify.samplers import SAMPLERS, Sampler, make_sampler, register_sampler
 from cegis.runtime.falsify.search import PerSpecSearch
 from cegis.runtime.scenario import Normal, Options, Param, ParamSpace, Range

@@ -9,7 +9,7 @@ import pytest
 from sim_scenarios import braking_scenario, lane_scenario, short_lane_trace
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.falsify.encoding import CubeEncoding
+from cegis.runtime.cube import CubeEncoding
 from cegis.runtime.sim import client
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 

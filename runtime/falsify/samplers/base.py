@@ -17,7 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from cegis.runtime.falsify.encoding import CubeEncoding
+from cegis.runtime.cube import CubeEncoding
 from cegis.runtime.scenario import ParamSpace, Value
 
 Assignment = dict[str, Value]

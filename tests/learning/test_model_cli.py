@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from surrogate_helpers import ROOT
+from learning_helpers import ROOT
 
 from cegis.cli import main
 from cegis.runtime.falsify.store import Sample, Store

@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.learning.bands import fit_band, loo_box
+from cegis.runtime.learning.data import REGIONS, PointSet, modelled, point_sets
 from cegis.runtime.scenario import LearnSettings, Scenario
-from cegis.runtime.surrogate.bands import fit_band, loo_box
-from cegis.runtime.surrogate.data import REGIONS, PointSet, modelled, point_sets
 from cegis.runtime.surrogate.error_model import Box, ErrorModel, MissRegion, OutputModel
 from cegis.runtime.trace import Trace
 

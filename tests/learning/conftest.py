@@ -1,4 +1,4 @@
-"""Puts this folder on sys.path so the tests can import surrogate_helpers."""
+"""Puts this folder on sys.path so the tests can import learning_helpers."""
 
 import sys
 from pathlib import Path

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cegis.runtime.surrogate.bands import fit_band, loo_box
+from cegis.runtime.learning.bands import fit_band, loo_box
 
 
 def test_points_on_two_parallel_lines_give_exactly_those_lines():

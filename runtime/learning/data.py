@@ -4,7 +4,7 @@
 x is the E inputs of alpha(x_S(t)) (the model states named in the `E(...)` call, SI) and
 e = y(t) - nominal(alpha(x_S(t))), +inf where the module detected nothing. With region "safe"
 (the default) a trace contributes its samples up to its first exit from phi_M's safe set (the
-same region `cegis identify` counts, see `cegis.runtime.sim.identify.safe_set`): past it phi_M
+same region `cegis identify` counts, see `cegis.runtime.surrogate.safe_set`): past it phi_M
 is already violated, and a car that has left its lane says little about the detector on the
 lane. Region "all" keeps every sample.
 """
@@ -20,8 +20,8 @@ import numpy as np
 from cegis.diagnostics import CegisError
 from cegis.runtime.expr import evaluate
 from cegis.runtime.scenario import PerceptionRelation, Scenario
-from cegis.runtime.sim.identify import counted, safe_set
 from cegis.runtime.surrogate.error_model import ErrorModel, OutputModel
+from cegis.runtime.surrogate.safe_set import counted, safe_set
 from cegis.runtime.trace import Trace
 
 REGIONS = ("safe", "all")

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from surrogate_helpers import BRAKING, LANE, point_traces
+from learning_helpers import BRAKING, LANE, point_traces
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.learning.learn import ErrorLearner, fit_model
 from cegis.runtime.scenario import LearnSettings
 from cegis.runtime.surrogate.error_model import ErrorModel, load
-from cegis.runtime.surrogate.learn import ErrorLearner, fit_model
 
 
 @st.composite

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from cegis.runtime.learning.coverage import check_matches
+from cegis.runtime.learning.data import PointSet, point_sets
 from cegis.runtime.scenario import Scenario
-from cegis.runtime.surrogate.coverage import check_matches
-from cegis.runtime.surrogate.data import PointSet, point_sets
 from cegis.runtime.surrogate.error_model import TOLERANCE, ErrorModel, OutputModel
 from cegis.runtime.trace import Trace
 

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from surrogate_helpers import BRAKING, LANE
+from learning_helpers import BRAKING, LANE
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.surrogate.data import kept_samples, point_sets, points
+from cegis.runtime.learning.data import kept_samples, point_sets, points
 from cegis.runtime.trace import PerceptionTrace, Trace
 
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from cegis.diagnostics import CegisError
+from cegis.runtime.learning.data import modelled, point_sets
 from cegis.runtime.scenario import Scenario
-from cegis.runtime.surrogate.data import modelled, point_sets
 from cegis.runtime.surrogate.error_model import ErrorModel
 from cegis.runtime.trace import Trace
 
