@@ -245,7 +245,7 @@ class SurrogateChecks(CheckerBase):
                 and isinstance(nominal.right, ast.CallExpr)
                 and nominal.right.fn.name == "E"
             ):
-                inputs = self._error_inputs(nominal.right, bindings)
+                inputs = self._error_features(nominal.right, scope)
                 nominal = nominal.left
             expr, _ = self._compile(scope, nominal, want, name)
             out[name] = sc.PerceptionRelation(name, expr, inputs)
@@ -259,21 +259,27 @@ class SurrogateChecks(CheckerBase):
                 )
         return tuple(out[n] for n in self.outputs if n in out)
 
-    def _error_inputs(self, call: ast.CallExpr, bindings: dict[str, Binding]) -> tuple[str, ...]:
-        names = []
+    def _error_features(self, call: ast.CallExpr, scope: Scope) -> tuple[rx.Expr, ...]:
+        """E's arguments, the features the error is learned over: expressions of the surrogate
+        states (any unit each; a plain state is the paper's form)."""
+        features = []
         for arg in call.args:
-            if not isinstance(arg, ast.NameRef) or arg.name not in bindings:
+            reported = len(self.ctx.diagnostics)
+            expr, _ = self._compile(scope, arg, None, "an input of E(...)")
+            if len(self.ctx.diagnostics) > reported:
+                continue
+            if not rx.free_names(expr) - set(rx.CONSTANTS):
                 self.ctx.error(
                     arg.span,
-                    "E201",
-                    "the inputs of E(...) must be surrogate states",
-                    suggest(getattr(arg, "name", ""), bindings, "states"),
+                    "E402",
+                    "an input of E(...) must read a surrogate state",
+                    "write the states the error depends on, e.g. E(d, theta) or "
+                    "E(d + 6 m * sin(theta))",
                 )
                 continue
-            self.ctx.refer(arg.span, bindings[arg.name].symbol)  # type: ignore[arg-type]
-            names.append(arg.name)
+            features.append(expr)
         if not call.args:
             self.ctx.error(
                 call.span, "E206", "E(...) takes the surrogate states the error depends on"
             )
-        return tuple(names)
+        return tuple(features)

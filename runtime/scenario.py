@@ -10,10 +10,12 @@ import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
+from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.expr import Expr, Name
+from cegis.runtime.expr import NUMPY, Backend, Compiled, Expr, Name, compile_expr, to_text
 from cegis.runtime.mtl.formula import Spec
 from cegis.runtime.settings import SEED
 
@@ -238,14 +240,25 @@ class Dynamics:
 
 @dataclass(frozen=True)
 class PerceptionRelation:
-    """y in {nominal(x_M)} + E(x_M): h_M for one output; E is learned over `error_inputs`.
+    """y in {nominal(x_M)} + E(f(x_M)): h_M for one output; E is learned over the `features`
+    f, the arguments of its `E(...)` term (expressions of the surrogate state, SI).
 
-    `error_inputs` is None when the output is exact (no E term).
+    `features` is None when the output is exact (no E term).
     """
 
     output: str
     nominal: Expr
-    error_inputs: tuple[str, ...] | None = None
+    features: tuple[Expr, ...] | None = None
+
+    @property
+    def error_inputs(self) -> tuple[str, ...] | None:
+        """The features' names: their text (a plain state is its own name), the `inputs` of a
+        learned OutputModel."""
+        return None if self.features is None else tuple(to_text(f) for f in self.features)
+
+    def feature_values(self, states: Mapping[str, Any], backend: Backend = NUMPY) -> Any:
+        """The features at the states (arrays or tensors of one shape [...]), stacked [..., k]."""
+        return backend.stack([f(states) for f in _compiled_features(self.features or (), backend)])
 
     @property
     def truth(self) -> str | None:
@@ -306,8 +319,9 @@ class SynthesizeSettings:
     disturbance: str = field(
         default="nominal", metadata={"choices": ("nominal", "worst", "random")}
     )
-    select: str = field(default="nearest", metadata={"choices": ("nearest", "robust")})
+    select: str = field(default="nearest", metadata={"choices": ("nearest", "robust", "inner")})
     margin: float = field(default=0.01, metadata={"min": 0.0, "max": 1e6})
+    depth: float = field(default=0.5, metadata={"min": 0.0, "max": 1.0})
     restarts: int = field(default=8, metadata={"min": 1, "max": 256})
     steps: int = field(default=60, metadata={"min": 1, "max": 100_000})
     iterations: int = field(default=8, metadata={"min": 1, "max": 1000})
@@ -337,6 +351,10 @@ def episode_problem(step: float, horizon: float) -> str | None:
     return None
 
 
+#: The kinds of cluster domain D_j (`learn domain`, see runtime/learning/bands.py).
+DOMAINS = ("box", "oblique", "hull")
+
+
 @dataclass(frozen=True)
 class LearnSettings:
     """How the perception error model E is learned from counterexamples (`learn` line).
@@ -344,7 +362,10 @@ class LearnSettings:
     The clusters of each output are found by `method` in the standardised X_M x Y_i space:
     `clusters` fixes their number; 0 chooses the smallest number up to `max_clusters` whose every
     cluster has a mean band width (over its own points) of at most `bound` (SI, the output's
-    unit). Points where nothing was detected (+inf) form miss regions: single-linkage groups whose
+    unit). `domain` is the kind of each cluster's domain D_j: the paper's smallest axis-aligned
+    `box`, a box in the cluster's principal axes (`oblique`) or its convex `hull` (see
+    runtime/learning/bands.py). Points
+    where nothing was detected (+inf) form miss regions: single-linkage groups whose
     members lie within `miss_gap` (standardised X_M units) of one another. Boxes and bands are
     widened by `margin` times their leave-one-out margins (0: the paper's smallest box and
     tightest band). `region` "safe" keeps each trace up to its first exit from phi_M's safe set,
@@ -352,6 +373,7 @@ class LearnSettings:
     """
 
     method: str = field(default="gmm", metadata={"choices": ("kmeans", "gmm")})
+    domain: str = field(default="box", metadata={"choices": DOMAINS})
     clusters: int = field(default=0, metadata={"min": 0, "max": 50})
     max_clusters: int = field(default=8, metadata={"min": 1, "max": 50})
     bound: float = field(default=1.0, metadata={"min": 0.0})
@@ -398,3 +420,8 @@ class Scenario:
             if relation.output == output:
                 return relation.truth
         return None
+
+
+@cache
+def _compiled_features(features: tuple[Expr, ...], backend: Backend) -> tuple[Compiled, ...]:
+    return tuple(compile_expr(f, backend) for f in features)

@@ -104,6 +104,11 @@ class _Table:
             f"{_verdict(record)}",
             flush=True,
         )
+        if record["synthesis"]["status"] != "success":
+            from cegis.runtime.synthesis.result import worst_case_lines
+
+            for line in worst_case_lines(record["synthesis"]["worst_case"]):
+                print(f"        {line}", flush=True)
 
 
 def _verdict(record: dict[str, Any]) -> str:

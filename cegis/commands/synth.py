@@ -68,9 +68,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print(record: dict[str, Any], path: Path) -> None:
+    from cegis.runtime.synthesis.result import worst_case_lines
+
     controller = ", ".join(f"{k} = {v:g}" for k, v in record["controller"].items())
     print(f"{record['status']}: {controller}")
     print(f"  {record['reason']}")
+    if record["status"] != "success":
+        for line in worst_case_lines(record["worst_case"]):
+            print(f"  {line}")
     print(
         f"  {record['inner_iterations']} inner iterations, {record['scenarios']['attacked']} "
         f"scenarios attacked, {record['scenarios']['checked']} checked, {record['time_s']:.1f} s"

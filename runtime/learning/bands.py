@@ -1,8 +1,13 @@
-"""One cluster's local error model: its domain box D_j and its band low_j(x) <= e <= up_j(x).
+"""One cluster's local error model: its domain D_j and its band low_j(x) <= e <= up_j(x).
+
+The domain is the smallest of its kind holding the cluster's states: the paper's axis-aligned box,
+a box in the cluster's principal axes (`oblique`: a diagonal strip of states gets a thin diagonal
+box instead of the square around it), or the points' convex hull (`hull`). Principal axes and
+hulls are found in standardised inputs (metres and radians do not mix).
 
 The band is the paper's linear program (solved with cvxpy): linear ends a . x + b, the least total
 width over the cluster's points, every point inside, and low <= up at every vertex of D_j so that
-the band never crosses inside its box. Exact reductions keep the LP small whatever the number of
+the band never crosses inside its domain. Exact reductions keep the LP small whatever the number of
 points: the total width of linear ends is the width at the points' weighted mean, and a plane lies
 below (above) every point iff it lies below (above) every vertex of their convex hull in (x, e).
 
@@ -23,24 +28,31 @@ from __future__ import annotations
 import contextlib
 import functools
 import itertools
+from typing import Any
 
 import numpy as np
 
-from cegis.runtime.surrogate.error_model import Box, Cluster, Linear
+from cegis.runtime.surrogate.error_model import Box, Cluster, Domain, Linear, Polytope
+
+#: Inputs beyond which a hull is not computed (its faces grow fast): an oblique box instead.
+_HULL_MAX_INPUTS = 4
 
 #: Weight of the coefficients' L1 norm (in box-scaled inputs) next to the mean width: it only
 #: breaks ties between equally narrow bands (one point, collinear points) towards the flattest.
 _FLATNESS = 1e-7
 
 
-def fit_band(X: np.ndarray, e: np.ndarray, margin: float = 0.0) -> tuple[Cluster, float]:
-    """The cluster of the points (X [n, k], finite e [n]) and the mean width of its tight band
-    over them (before any margin). Every point lies inside the band (exactly, in the arithmetic
-    `OutputModel.contains` uses) and low <= up at every vertex of the domain. With `margin` > 0
-    box and band get leave-one-out margins (see the module docstring)."""
+def fit_band(
+    X: np.ndarray, e: np.ndarray, margin: float = 0.0, domain: Domain | None = None
+) -> tuple[Cluster, float]:
+    """The cluster of the points (X [n, k], finite e [n]) over `domain` (default their bounding
+    box) and the mean width of its tight band over them (before any margin). Every point lies
+    inside the band (exactly, in the arithmetic `OutputModel.contains` uses) and low <= up at
+    every vertex of the domain. With `margin` > 0 (box domains only) box and band get
+    leave-one-out margins (see the module docstring)."""
     rows, counts = np.unique(np.column_stack([X, e]), axis=0, return_counts=True)
     points, errors, weight = rows[:, :-1], rows[:, -1], counts.astype(float)
-    domain = bounding_box(X)
+    domain = bounding_box(X) if domain is None else domain
     low, up = _tight_band(points, errors, weight, domain)
     width = float(np.average(up(points) - low(points), weights=weight))
     if margin > 0 and len(points) > 1:
@@ -50,6 +62,64 @@ def fit_band(X: np.ndarray, e: np.ndarray, margin: float = 0.0) -> tuple[Cluster
         domain = loo_box(points, margin)
         low, up = _uncrossed(low, up, domain)
     return Cluster(domain, low, up, int(len(X))), width
+
+
+def fit_domain(X: np.ndarray, kind: str = "box", scale: np.ndarray | None = None) -> Domain:
+    """The smallest domain of `kind` (see DOMAINS) holding the rows of X [n, k]; `scale`: the
+    inputs' spreads, by which they are standardised to find principal axes and hulls. Every
+    row lies in it exactly, in the arithmetic `holds` uses."""
+    rows = np.unique(X, axis=0)
+    k = X.shape[1]
+    if kind == "box" or k == 1 or len(rows) < 2:
+        return bounding_box(X)
+    scale = np.ones(k) if scale is None else np.asarray(scale, dtype=float)
+    z = rows / scale
+    centre = z.mean(axis=0)
+    if kind == "hull" and k <= _HULL_MAX_INPUTS and len(rows) > k + 1:
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            hull = ConvexHull(z)
+        except (QhullError, ValueError):
+            hull = None  # the points are flat (a lower-dimensional set): an oblique box
+        if hull is not None:
+            normals = hull.equations[:, :-1] / scale
+            return _polytope(normals, rows, rows[hull.vertices])
+    _, _, axes = np.linalg.svd(z - centre, full_matrices=False)
+    u = (z - centre) @ axes.T
+    grid = np.array(list(itertools.product(*zip(u.min(axis=0), u.max(axis=0), strict=True))))
+    corners = (centre + grid @ axes) * scale
+    normals = axes / scale
+    return _polytope(np.vstack([normals, -normals]), rows, corners)
+
+
+def _polytope(normals: np.ndarray, rows: np.ndarray, corners: np.ndarray) -> Polytope:
+    """{x : normals x <= b}, b the rows' largest value on each normal (computed as
+    `Polytope.holds` computes it, so each row is inside), widened by a few units in the last
+    place so that a backend that sums in another order finds it inside too."""
+    b = (rows[:, None, :] * normals).sum(-1).max(axis=0)
+    b = b + 8 * np.spacing(np.abs(b) + np.abs(normals).sum(-1) * np.abs(rows).max())
+    return Polytope(
+        tuple(tuple(float(v) for v in row) for row in normals),
+        tuple(float(v) for v in b),
+        tuple(tuple(float(v) for v in c) for c in corners),
+    )
+
+
+def within(domain: Domain, limit: Box | None) -> Domain:
+    """`domain` cut to `limit` (the states of all the output's data, with their margins): a
+    domain never reaches past the states seen. A polytope keeps its corners (their hull still
+    holds it), so its band stays uncrossed."""
+    if limit is None:
+        return domain
+    if isinstance(domain, Box):
+        low = tuple(max(a, b) for a, b in zip(domain.low, limit.low, strict=True))
+        high = tuple(min(a, b) for a, b in zip(domain.high, limit.high, strict=True))
+        return Box(low, high)
+    eye = np.eye(len(limit.low))
+    faces = tuple(tuple(float(v) for v in row) for row in np.vstack([eye, -eye]))
+    bounds = (*limit.high, *(-v for v in limit.low))
+    return Polytope((*domain.A, *faces), (*domain.b, *bounds), domain.corners)
 
 
 def bounding_box(X: np.ndarray) -> Box:
@@ -72,7 +142,7 @@ def loo_box(X: np.ndarray, margin: float = 1.0) -> Box:
 
 
 def _tight_band(
-    points: np.ndarray, errors: np.ndarray, weight: np.ndarray, domain: Box
+    points: np.ndarray, errors: np.ndarray, weight: np.ndarray, domain: Domain
 ) -> tuple[Linear, Linear]:
     """The LP band over distinct points, widened by the solver's residual violations so that
     every point is inside, and uncrossed on `domain`."""
@@ -85,7 +155,10 @@ def _tight_band(
         bias_low, bias_up = float(errors.min()), float(errors.max())
     else:
         z = (points[:, varying] - centre[varying]) / half[varying]
-        a_low, b_low, a_up, b_up = _band_lp(z, errors, weight)
+        corners = None
+        if isinstance(domain, Polytope):
+            corners = (domain.vertices()[:, varying] - centre[varying]) / half[varying]
+        a_low, b_low, a_up, b_up = _band_lp(z, errors, weight, corners)
         coef_low[varying] = a_low / half[varying]
         coef_up[varying] = a_up / half[varying]
         bias_low = float(b_low - np.dot(a_low, centre[varying] / half[varying]))
@@ -97,7 +170,7 @@ def _tight_band(
     return _uncrossed(low, up, domain)
 
 
-def _uncrossed(low: Linear, up: Linear, domain: Box) -> tuple[Linear, Linear]:
+def _uncrossed(low: Linear, up: Linear, domain: Domain) -> tuple[Linear, Linear]:
     """Both ends moved apart by the most they cross at a vertex of `domain` (none when the LP's
     constraint holds, as it does up to the solver's tolerance or after the box was widened),
     and by one more unit in the last place until they no longer cross: a crossing smaller than
@@ -134,30 +207,25 @@ def _band_margins(
 
 
 def _band_lp(
-    z: np.ndarray, e: np.ndarray, weight: np.ndarray
+    z: np.ndarray, e: np.ndarray, weight: np.ndarray, corners: np.ndarray | None = None
 ) -> tuple[np.ndarray, float, np.ndarray, float]:
     """The LP in box-scaled inputs z in [-1, 1]^m: minimise the weighted mean width
     sum_i w_i (up(z_i) - low(z_i)) / sum_i w_i s.t. low(z_i) <= e_i <= up(z_i) at the convex
-    hull's vertices and low <= up at every vertex of [-1, 1]^m. Falls back to the constant band
-    [min e, max e] (feasible, only wider) if the solver reports no optimum."""
+    hull's vertices and low <= up at every vertex of [-1, 1]^m (or at `corners`, a polytope
+    domain's, in the same scaled inputs). Falls back to the constant band [min e, max e]
+    (feasible, only wider) if the solver reports no optimum."""
     import cvxpy as cp
 
     m = z.shape[1]
     support = _hull_vertices(np.column_stack([z, e]))
     zs, es = z[support], e[support]
-    a_low, a_up = cp.Variable(m), cp.Variable(m)
-    b_low, b_up = cp.Variable(), cp.Variable()
-    centre = weight @ z / weight.sum()
-    vertices = np.array(list(itertools.product((-1.0, 1.0), repeat=m)))
-    objective = cp.Minimize(
-        centre @ (a_up - a_low) + b_up - b_low + _FLATNESS * (cp.norm1(a_low) + cp.norm1(a_up))
+    if corners is None:
+        corners = np.array(list(itertools.product((-1.0, 1.0), repeat=m)))
+    problem, (z_par, e_par, v_par, c_par), (a_low, b_low, a_up, b_up) = _lp(
+        m, _bucket(len(zs)), _bucket(len(corners))
     )
-    constraints = [
-        zs @ a_low + b_low <= es,
-        zs @ a_up + b_up >= es,
-        vertices @ a_low + b_low <= vertices @ a_up + b_up,
-    ]
-    problem = cp.Problem(objective, constraints)
+    z_par.value, e_par.value = _padded(zs, z_par.shape[0]), _padded(es, z_par.shape[0])
+    v_par.value, c_par.value = _padded(corners, v_par.shape[0]), weight @ z / weight.sum()
     with contextlib.suppress(cp.error.SolverError):
         problem.solve(solver=_solver())
     if problem.status not in ("optimal", "optimal_inaccurate") or a_low.value is None:
@@ -168,6 +236,40 @@ def _band_lp(
         np.asarray(a_up.value, dtype=float),
         float(b_up.value),
     )
+
+
+@functools.cache
+def _lp(m: int, n: int, v: int) -> tuple[Any, tuple[Any, ...], tuple[Any, ...]]:
+    """The band LP for m inputs, n support points and v domain vertices, built once as a
+    parametrised (DPP) cvxpy problem: a solve then skips cvxpy's compilation, which costs ten
+    times the solve itself. Returns the problem, its parameters (points, errors, vertices,
+    weighted centre) and its variables (a_low, b_low, a_up, b_up)."""
+    import cvxpy as cp
+
+    z, e = cp.Parameter((n, m)), cp.Parameter(n)
+    vertices, centre = cp.Parameter((v, m)), cp.Parameter(m)
+    a_low, a_up = cp.Variable(m), cp.Variable(m)
+    b_low, b_up = cp.Variable(), cp.Variable()
+    objective = cp.Minimize(
+        centre @ (a_up - a_low) + b_up - b_low + _FLATNESS * (cp.norm1(a_low) + cp.norm1(a_up))
+    )
+    constraints = [
+        z @ a_low + b_low <= e,
+        z @ a_up + b_up >= e,
+        vertices @ a_low + b_low <= vertices @ a_up + b_up,
+    ]
+    return cp.Problem(objective, constraints), (z, e, vertices, centre), (a_low, b_low, a_up, b_up)
+
+
+def _bucket(n: int) -> int:
+    """The number of rows an LP of n rows is built for: the next power of two (at least 4), so
+    that a few cached problems serve every cluster."""
+    return max(4, 1 << (n - 1).bit_length())
+
+
+def _padded(rows: np.ndarray, n: int) -> np.ndarray:
+    """`rows` repeated from the first up to n rows: a repeated constraint changes no LP."""
+    return np.concatenate([rows, np.repeat(rows[:1], n - len(rows), axis=0)])
 
 
 @functools.cache

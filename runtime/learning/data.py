@@ -134,8 +134,8 @@ def _trace_points(
     output = relation.output
     states = {s: np.asarray(trace.signals[s], dtype=float)[:n] for s in scenario.surrogate.state}
     numbers = {k: float(v) for k, v in trace.params.items() if not isinstance(v, str)}
-    inputs = tuple(relation.error_inputs or ())
-    X = np.stack([states[s] for s in inputs], axis=-1) if inputs else np.zeros((n, 0))
+    with np.errstate(all="ignore"):
+        X = np.broadcast_to(relation.feature_values(states), (n, len(relation.features or ())))
     y = np.asarray(trace.perception[output].values, dtype=float)[:n]
     with np.errstate(all="ignore"):
         nominal = np.broadcast_to(evaluate(relation.nominal, {**numbers, **states}), (n,))

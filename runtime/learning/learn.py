@@ -30,13 +30,12 @@ from typing import Any
 import numpy as np
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.learning.bands import fit_band, loo_box
-from cegis.runtime.learning.data import REGIONS, PointSet, modelled, point_sets
+from cegis.runtime.learning.bands import fit_band, fit_domain, loo_box, within
+from cegis.runtime.learning.data import PointSet, modelled, point_sets
 from cegis.runtime.scenario import LearnSettings, Scenario
-from cegis.runtime.surrogate.error_model import Box, ErrorModel, MissRegion, OutputModel
+from cegis.runtime.settings import check_fields
+from cegis.runtime.surrogate.error_model import Box, Cluster, ErrorModel, MissRegion, OutputModel
 from cegis.runtime.trace import Trace
-
-METHODS = ("kmeans", "gmm")
 
 
 @dataclass(frozen=True)
@@ -56,59 +55,18 @@ class OutputFit:
 
 
 class ErrorLearner:
-    """Learns an ErrorModel from traces, scikit-learn style: parameters in `__init__` (those
-    of the `learn` line, see `LearnSettings`), `fit` sets `model_`, `fits_` (output ->
-    OutputFit) and `points_` (output -> PointSet) and returns the model."""
+    """Learns an ErrorModel from traces, scikit-learn style: parameters in `__init__` (the
+    fields of `LearnSettings`, the `learn` line, declared there once), `fit` sets `model_`,
+    `fits_` (output -> OutputFit) and `points_` (output -> PointSet) and returns the model."""
 
-    def __init__(
-        self,
-        method: str = "gmm",
-        clusters: int = 0,
-        max_clusters: int = 8,
-        bound: float = 1.0,
-        miss_gap: float = 0.5,
-        margin: float = 2.0,
-        region: str = "safe",
-        seed: int = 0,
-    ) -> None:
-        self.method = method
-        self.clusters = clusters
-        self.max_clusters = max_clusters
-        self.bound = bound
-        self.miss_gap = miss_gap
-        self.margin = margin
-        self.region = region
-        self.seed = seed
+    def __init__(self, **params: Any) -> None:
+        unknown = sorted(set(params) - {f.name for f in dataclasses.fields(LearnSettings)})
+        if unknown:
+            raise CegisError(f"unknown learn setting {unknown[0]!r}")
+        self.settings = LearnSettings(**params)
 
     def get_params(self) -> dict[str, Any]:
-        return {
-            "method": self.method,
-            "clusters": self.clusters,
-            "max_clusters": self.max_clusters,
-            "bound": self.bound,
-            "miss_gap": self.miss_gap,
-            "margin": self.margin,
-            "region": self.region,
-            "seed": self.seed,
-        }
-
-    def _check(self) -> None:
-        if self.method not in METHODS:
-            raise CegisError(
-                f"learn method must be one of {', '.join(METHODS)}, not {self.method!r}"
-            )
-        if self.region not in REGIONS:
-            raise CegisError(
-                f"learn region must be one of {', '.join(REGIONS)}, not {self.region!r}"
-            )
-        if not (isinstance(self.clusters, int) and self.clusters >= 0):
-            raise CegisError(f"learn clusters must be a whole number >= 0, not {self.clusters!r}")
-        if not (isinstance(self.max_clusters, int) and self.max_clusters >= 1):
-            raise CegisError(f"learn max_clusters must be >= 1, not {self.max_clusters!r}")
-        for name in ("bound", "miss_gap", "margin"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise CegisError(f"learn {name} must be a finite number >= 0, not {value!r}")
+        return asdict(self.settings)
 
     def fit(
         self,
@@ -119,8 +77,8 @@ class ErrorLearner:
     ) -> ErrorModel:
         """Learn E for every output with an `E(...)` term from `traces` (`runs`: the folders
         they came from, for the provenance; `labels` name the traces in error messages)."""
-        self._check()
-        self.points_ = point_sets(scenario, traces, self.region, labels)
+        check_fields(self.settings, lambda name: f"learn {name}")
+        self.points_ = point_sets(scenario, traces, self.settings.region, labels)
         outputs: dict[str, OutputModel] = {}
         self.fits_: dict[str, OutputFit] = {}
         for output, data in self.points_.items():
@@ -133,26 +91,42 @@ class ErrorLearner:
         X, e = data.X[finite], data.e[finite]
         mean, scale = _standardiser(data.X)
         features = np.column_stack([(X - mean) / scale, _standardised(data.y[finite])])
-        assignment, tried, chosen = self._choose(features, X, e)
-        limit = loo_box(data.X, self.margin) if len(data.X) else None
-        found = []
-        for j in range(assignment.max() + 1 if len(assignment) else 0):
-            members = assignment == j
-            cluster = fit_band(X[members], e[members], self.margin)[0]
-            found.append(dataclasses.replace(cluster, domain=_within(cluster.domain, limit)))
+        limit = loo_box(data.X, self.settings.margin) if len(data.X) else None
+        frame = (scale, limit)
+        assignment, tried, chosen = self._choose(features, X, e, frame)
+        found, _ = self._local(assignment, X, e, frame, self.settings.margin)
         clusters, rank = _ordered(found)
         misses, miss_group = self._miss_regions(data.X[~finite], mean, scale)
-        misses = [dataclasses.replace(m, domain=_within(m.domain, limit)) for m in misses]
+        misses = [dataclasses.replace(m, domain=within(m.domain, limit)) for m in misses]
         miss_regions, miss_rank = _ordered(misses)
         labels = np.empty(len(data.e), dtype=int)
         labels[finite] = rank[assignment]
         labels[~finite] = len(clusters) + miss_rank[miss_group]
-        met = self.clusters > 0 or chosen == 0 or tried[chosen] <= self.bound
+        met = self.settings.clusters > 0 or chosen == 0 or tried[chosen] <= self.settings.bound
         model = OutputModel(data.output, data.inputs, tuple(clusters), tuple(miss_regions))
         return model, OutputFit(chosen, met, tried, labels)
 
+    def _local(
+        self,
+        assignment: np.ndarray,
+        X: np.ndarray,
+        e: np.ndarray,
+        frame: tuple[np.ndarray, Box | None],
+        margin: float = 0.0,
+    ) -> tuple[list[Cluster], list[float]]:
+        """Each cluster's local model (its domain of the `domain` kind, within the data's box,
+        and its band) and its tight band's mean width."""
+        scale, limit = frame
+        fits = []
+        for j in range(assignment.max() + 1 if len(assignment) else 0):
+            inside = assignment == j
+            domain = fit_domain(X[inside], self.settings.domain, scale)
+            fits.append(fit_band(X[inside], e[inside], margin, domain))
+        clusters = [dataclasses.replace(c, domain=within(c.domain, limit)) for c, _ in fits]
+        return clusters, [w for _, w in fits]
+
     def _choose(
-        self, features: np.ndarray, X: np.ndarray, e: np.ndarray
+        self, features: np.ndarray, X: np.ndarray, e: np.ndarray, frame: tuple[Any, Any]
     ) -> tuple[np.ndarray, dict[int, float], int]:
         """The clustering of the finite points: with a fixed `clusters`, that many; else the
         smallest number up to `max_clusters` whose every tight band has a mean width within
@@ -160,26 +134,35 @@ class ErrorLearner:
         that miss the bound split in two (`_refine`). Returns the labels, each tried number's
         worst mean width and the number chosen (0 when there are no points)."""
         distinct = len(np.unique(features, axis=0)) if len(e) else 0
-        wanted = [self.clusters] if self.clusters else range(1, self.max_clusters + 1)
+        wanted = (
+            [self.settings.clusters]
+            if self.settings.clusters
+            else range(1, self.settings.max_clusters + 1)
+        )
         tried: dict[int, float] = {}
         best: tuple[float, int, np.ndarray] = (math.inf, 0, np.zeros(0, dtype=int))
         for k in sorted({min(k, distinct) for k in wanted} - {0}):
             assignment = self._cluster(features, k)
-            worst = max(self._widths(assignment, X, e))
+            worst = max(self._local(assignment, X, e, frame)[1])
             tried[k] = worst
             if worst < best[0]:
                 best = (worst, k, assignment)
-            if self.clusters == 0 and worst <= self.bound:
+            if self.settings.clusters == 0 and worst <= self.settings.bound:
                 break
         worst, chosen, assignment = best
-        if self.clusters == 0 and chosen and worst > self.bound:
-            assignment, widths = self._refine(features, X, e, assignment)
+        if self.settings.clusters == 0 and chosen and worst > self.settings.bound:
+            assignment, widths = self._refine(features, X, e, assignment, frame)
             chosen = len(widths)
             tried[chosen] = max(widths)
         return assignment, tried, chosen
 
     def _refine(
-        self, features: np.ndarray, X: np.ndarray, e: np.ndarray, assignment: np.ndarray
+        self,
+        features: np.ndarray,
+        X: np.ndarray,
+        e: np.ndarray,
+        assignment: np.ndarray,
+        frame: tuple[Any, Any],
     ) -> tuple[np.ndarray, list[float]]:
         """Split the clusters whose band misses the bound, the widest first, each in two by the
         same method on its own points, while the total stays within `max_clusters`; a split is
@@ -188,10 +171,12 @@ class ErrorLearner:
         clusters cannot isolate a few points where the error jumps (a lane detector switching
         lines), a local split can."""
         assignment = assignment.copy()
-        widths = self._widths(assignment, X, e)
+        widths = self._local(assignment, X, e, frame)[1]
         settled: set[int] = set()
-        while len(widths) < self.max_clusters:
-            open_ = [j for j, w in enumerate(widths) if w > self.bound and j not in settled]
+        while len(widths) < self.settings.max_clusters:
+            open_ = [
+                j for j, w in enumerate(widths) if w > self.settings.bound and j not in settled
+            ]
             if not open_:
                 break
             j = max(open_, key=lambda i: widths[i])
@@ -209,13 +194,6 @@ class ErrorLearner:
             widths[j], widths = parts[0], [*widths, parts[1]]
         return assignment, widths
 
-    @staticmethod
-    def _widths(assignment: np.ndarray, X: np.ndarray, e: np.ndarray) -> list[float]:
-        """The mean width of each cluster's tight band."""
-        return [
-            fit_band(X[assignment == j], e[assignment == j])[1] for j in range(assignment.max() + 1)
-        ]
-
     def _cluster(self, features: np.ndarray, k: int) -> np.ndarray:
         """Labels 0..k'-1 (k' <= k, no empty label) of the rows of `features`. Repeated rows
         (a car at rest) are clustered once with their count as weight."""
@@ -229,11 +207,13 @@ class ErrorLearner:
         rows, inverse, counts = np.unique(features, axis=0, return_inverse=True, return_counts=True)
         with warnings.catch_warnings(), threadpool_limits(1):
             warnings.simplefilter("ignore", ConvergenceWarning)
-            if self.method == "kmeans":
-                kmeans = KMeans(k, n_init=4, random_state=self.seed)
+            if self.settings.method == "kmeans":
+                kmeans = KMeans(k, n_init=4, random_state=self.settings.seed)
                 found = kmeans.fit_predict(rows, sample_weight=counts)[inverse.reshape(-1)]
             else:
-                mixture = GaussianMixture(k, n_init=2, reg_covar=1e-6, random_state=self.seed)
+                mixture = GaussianMixture(
+                    k, n_init=2, reg_covar=1e-6, random_state=self.settings.seed
+                )
                 found = mixture.fit(features).predict(features)
         _, compact = np.unique(found, return_inverse=True)
         return compact.reshape(-1)
@@ -247,17 +227,17 @@ class ErrorLearner:
             return [], np.zeros(0, dtype=int)
         distinct, inverse = np.unique(X, axis=0, return_inverse=True)
         inverse = inverse.reshape(-1)
-        if self.miss_gap > 0:
+        if self.settings.miss_gap > 0:
             from sklearn.cluster import DBSCAN
 
-            scan = DBSCAN(eps=self.miss_gap, min_samples=1)
+            scan = DBSCAN(eps=self.settings.miss_gap, min_samples=1)
             group = scan.fit_predict((distinct - mean) / scale)[inverse]
         else:
             group = inverse
         regions = []
         for g in range(group.max() + 1):
             members = group == g
-            box = loo_box(X[members], self.margin)
+            box = loo_box(X[members], self.settings.margin)
             regions.append(MissRegion(box, int(members.sum())))
         return regions, group
 
@@ -273,7 +253,7 @@ class ErrorLearner:
         return {
             "scenario": {"name": scenario.name, "path": str(source), "sha256": digest},
             "runs": [str(r) for r in runs],
-            "seed": self.seed,
+            "seed": self.settings.seed,
             "learner": self.get_params(),
             "units": units,
             "data": {
@@ -316,16 +296,6 @@ def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _standardised(values: np.ndarray) -> np.ndarray:
     mean, scale = _standardiser(values[:, None])
     return (values - mean[0]) / scale[0]
-
-
-def _within(box: Box, limit: Box | None) -> Box:
-    """`box` cut to `limit` (the states of all the output's data, with their margins): a margin
-    never takes a cluster past the states seen. Bands stay uncrossed on the smaller box."""
-    if limit is None:
-        return box
-    low = tuple(max(a, b) for a, b in zip(box.low, limit.low, strict=True))
-    high = tuple(min(a, b) for a, b in zip(box.high, limit.high, strict=True))
-    return Box(low, high)
 
 
 def _ordered(regions: list[Any]) -> tuple[list[Any], np.ndarray]:

@@ -5,10 +5,11 @@ For each perceived output y_i whose `perceive` line has an `E(...)` term,
     h_M,i(x) = {nominal_i(x)} + E_i(x),   E_i(x) = {0}                     if x lies in no D_j,
                                           E_i(x) = union of R_j(x), x in D_j  otherwise,
 
-where a cluster j has a box domain D_j over the E inputs and a band R_j(x) = [low_j(x), up_j(x)]
-with linear ends (low_j(x) = a . x + b). A miss region is a cluster whose range is {+inf}: the
-module may detect nothing there (a cone out of range). All values are SI, inputs in the order of
-the `E(...)` call.
+where a cluster j has a domain D_j over the E inputs (the paper's axis-aligned box, or a convex
+polytope: a box in the cluster's principal axes, or its points' convex hull) and a band
+R_j(x) = [low_j(x), up_j(x)] with linear ends (low_j(x) = a . x + b). A miss region is a
+cluster whose range is {+inf}: the module may detect nothing there (a cone out of range). All
+values are SI, inputs in the order of the `E(...)` call (its features).
 
 Queries are vectorised and work on numpy arrays and torch tensors alike (`x` shaped [..., k]),
 so the synthesizer can ask for every state of a batch of rollouts at once. The JSON form is
@@ -63,6 +64,46 @@ class Box:
 
 
 @dataclass(frozen=True)
+class Polytope:
+    """A convex polytope {x : A x <= b} over the E inputs (SI), with `corners`: points whose
+    convex hull contains it (its vertices, or those of a polytope it was cut from), where a band
+    is kept uncrossed and by which it is drawn."""
+
+    A: tuple[tuple[float, ...], ...]
+    b: tuple[float, ...]
+    corners: tuple[tuple[float, ...], ...]
+
+    def __post_init__(self) -> None:
+        k = len(self.corners[0]) if self.corners else 0
+        if not self.corners or any(len(c) != k for c in self.corners):
+            raise ValueError("a polytope needs corners of one dimension")
+        if len(self.A) != len(self.b) or any(len(row) != k for row in self.A):
+            raise ValueError(f"a polytope needs one bound per face and {k} coefficients each")
+
+    @property
+    def low(self) -> tuple[float, ...]:
+        """The lower corner of the box around it."""
+        return tuple(float(v) for v in np.min(self.corners, axis=0))
+
+    @property
+    def high(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in np.max(self.corners, axis=0))
+
+    def holds(self, x: Any) -> Any:
+        """Whether each point of `x` [..., k] lies in the polytope (closed): a bool array [...]."""
+        A, b = _like(x, self.A), _like(x, self.b)
+        return ((x[..., None, :] * A).sum(-1) <= b).all(-1)
+
+    def vertices(self) -> np.ndarray:
+        """The corners, shaped [m, k]."""
+        return np.asarray(self.corners, dtype=float)
+
+
+#: A cluster's domain D_j.
+Domain = Box | Polytope
+
+
+@dataclass(frozen=True)
 class Linear:
     """a . x + b over the E inputs."""
 
@@ -78,7 +119,7 @@ class Cluster:
     """One local error model: for x in `domain`, low(x) <= e <= up(x). `points` counts the data
     it was fitted to."""
 
-    domain: Box
+    domain: Domain
     low: Linear
     up: Linear
     points: int = 0
@@ -139,7 +180,7 @@ class OutputModel:
         k = len(self.inputs)
         for region in (*self.clusters, *self.miss_regions):
             if len(region.domain.low) != k:
-                raise ValueError(f"{self.output}: a domain box must have {k} sides")
+                raise ValueError(f"{self.output}: a domain must have {k} dimensions")
         for cluster in self.clusters:
             if len(cluster.low.coef) != k or len(cluster.up.coef) != k:
                 raise ValueError(f"{self.output}: a band needs {k} coefficients")
@@ -276,11 +317,23 @@ def load(path: str | Path) -> ErrorModel:
         raise CegisError(f"{path}: corrupt error model ({type(error).__name__}: {error})") from None
 
 
-def _box_json(box: Box) -> dict[str, list[float]]:
-    return {"low": list(box.low), "high": list(box.high)}
+def _box_json(domain: Domain) -> dict[str, Any]:
+    if isinstance(domain, Polytope):
+        return {
+            "A": [list(r) for r in domain.A],
+            "b": list(domain.b),
+            "corners": [list(c) for c in domain.corners],
+        }
+    return {"low": list(domain.low), "high": list(domain.high)}
 
 
-def _box(record: Mapping[str, Sequence[float]]) -> Box:
+def _box(record: Mapping[str, Any]) -> Domain:
+    if "A" in record:
+        return Polytope(
+            tuple(_finite(r) for r in record["A"]),
+            _finite(record["b"]),
+            tuple(_finite(c) for c in record["corners"]),
+        )
     return Box(_finite(record["low"]), _finite(record["high"]))
 
 

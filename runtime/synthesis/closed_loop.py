@@ -91,7 +91,8 @@ def closed_loop(
             value = nominal(x) + zeros
             model = problem.models.get(relation.output)
             if model is not None:
-                value = _perceived(model, value, x, arrays, relation.output, i, torch_mode)
+                inputs = relation.feature_values(x, backend)
+                value = _perceived(model, value, inputs, arrays, relation.output, i, torch_mode)
             out[relation.output] = value
         return out
 
@@ -147,16 +148,15 @@ def params_of(problem: Problem, start: Array, options: Array, torch_mode: bool) 
 def _perceived(
     model: OutputModel,
     nominal: Array,
-    x: Mapping[str, Array],
+    inputs: Array,
     arrays: Mapping[str, Any],
     output: str,
     i: int,
     torch_mode: bool,
 ) -> Array:
-    """nominal + e, e the adversary's choice in E(x) at step i (+inf for a miss)."""
-    stack = torch.stack if torch_mode else np.stack
+    """nominal + e, e the adversary's choice in E at the features `inputs` [B, k] of step i
+    (+inf for a miss)."""
     where = torch.where if torch_mode else np.where
-    inputs = stack([x[name] for name in model.inputs], -1)
     bands = model.bands(inputs)
     position, priority, miss = (arrays[k][output] for k in ("position", "priority", "miss"))
     t = i if position.shape[1] > 1 else 0

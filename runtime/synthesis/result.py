@@ -27,6 +27,7 @@ class WorstCase:
     perception: dict[str, dict[str, Any]]
     disturbance: dict[str, dict[str, float]] | None
     spec: str  # the spec with the lowest robustness there
+    fails: dict[str, Any] | None = None  # where that spec is violated: time, predicate, state
 
     def to_json(self, scenario: Scenario) -> dict[str, Any]:
         units = scenario.surrogate.units
@@ -40,6 +41,7 @@ class WorstCase:
             "spec": self.spec,
             "perception": self.perception,
             "disturbance": self.disturbance,
+            "fails": self.fails,
         }
 
 
@@ -93,6 +95,34 @@ class SynthesisResult:
         }
 
 
+def worst_case_lines(worst: dict[str, Any]) -> list[str]:
+    """A synthesis.json `worst_case` in words, for the terminal: the failing spec, when and
+    why, and the model's clusters the adversary played along the trace."""
+    out = [f"worst case ({worst['origin']}): {worst['spec']}"]
+    fails = worst.get("fails")
+    if fails:
+        state = ", ".join(f"{k} = {v:.4g}" for k, v in fails["state"].items())
+        out[0] += (
+            f" violated from t = {fails['time_s']:g} s ({fails['predicate']} at t = "
+            f"{fails['cause_time_s']:g} s: {state})"
+        )
+    for output, record in (worst.get("perception") or {}).items():
+        for seg in record.get("segments", []):
+            where = (
+                "exact (no cluster holds)"
+                if seg["cluster"] is None
+                else f"cluster {seg['cluster']}"
+            )
+            if seg.get("miss"):
+                where = "no detection (miss region)"
+            text = f"  {output}: t = {seg['from_s']:g}..{seg['to_s']:g} s, {where}"
+            if seg.get("band") is not None:
+                low, up = seg["band"]
+                text += f", band {low:.3g}..{up:.3g} at position {seg['position']:.2f}"
+            out.append(text)
+    return out
+
+
 def _number(value: float) -> float | str:
     value = float(value)
     if math.isnan(value):
@@ -137,7 +167,10 @@ def describe(problem: Problem, p: np.ndarray, scenario: Scenarios, spec: str) ->
                 math.inf,
                 signals[relation.output][0] - nominal,
             )
-        perception[relation.output] = {"error": summary(errors)}
+        perception[relation.output] = {
+            "error": summary(errors),
+            "segments": _segments(problem, relation, states, arrays, errors),
+        }
     params = closed_loop.params_of(problem, scenario.start, scenario.options, False)
     disturbance = None
     if scenario.push is not None:
@@ -152,4 +185,71 @@ def describe(problem: Problem, p: np.ndarray, scenario: Scenarios, spec: str) ->
         perception=perception,
         disturbance=disturbance,
         spec=spec,
+        fails=_fails(problem, signals, spec),
     )
+
+
+def _segments(
+    problem: Problem,
+    relation: Any,
+    states: dict[str, np.ndarray],
+    arrays: dict[str, Any],
+    errors: np.ndarray,
+) -> list[dict[str, Any]]:
+    """The trace cut where the adversary's cluster changes: each piece's times, the cluster
+    played (None: no cluster holds, E = {0}), its band at the piece's start and the position
+    in it the adversary chose (fixed per episode, or per step)."""
+    model = problem.models[relation.output]
+    inputs = relation.feature_values(states)
+    bands = model.bands(inputs)
+    output = relation.output
+    position, priority, miss = (
+        np.asarray(arrays[k][output])[0] for k in ("position", "priority", "miss")
+    )
+    n = len(errors)
+    chosen = np.full(n, -1)
+    if model.clusters:
+        score = np.where(bands.active, priority if priority.shape[0] == n else priority[0], -np.inf)
+        chosen = np.where(bands.active.any(-1), np.argmax(score, -1), -1)
+    missed = np.isinf(errors)
+    segments = []
+    start = 0
+    for i in range(1, n + 1):
+        if i < n and chosen[i] == chosen[start] and missed[i] == missed[start]:
+            continue
+        j = int(chosen[start])
+        seg: dict[str, Any] = {
+            "from_s": start * problem.scenario.step,
+            "to_s": (i - 1) * problem.scenario.step,
+            "cluster": None if j < 0 else j,
+            "miss": bool(missed[start]),
+        }
+        if j >= 0 and not missed[start]:
+            row = position[start] if position.shape[0] == n else position[0]
+            seg["band"] = [float(bands.low[start, j]), float(bands.up[start, j])]
+            seg["position"] = float(row[j])
+        segments.append(seg)
+        start = i
+    return segments
+
+
+def _fails(problem: Problem, signals: dict[str, np.ndarray], spec: str) -> dict[str, Any] | None:
+    """Where `spec` is violated on the worst case: the first time it is seen, the predicate
+    that sets its robustness and the time of that, and the state there (None if it holds)."""
+    from cegis.runtime.mtl.explain import explain
+    from cegis.runtime.mtl.formula import to_text
+
+    formula = next(s.formula for s in problem.specs if s.name == spec)
+    trace = {k: np.asarray(v[0], dtype=float) for k, v in signals.items()}
+    with np.errstate(all="ignore"):
+        found = explain(formula, trace, problem.scenario.step)
+    if found.holds or found.first_violation is None:
+        return None
+    step = problem.scenario.step
+    at = found.cause.index
+    return {
+        "time_s": found.first_violation * step,
+        "predicate": to_text(found.cause.predicate) if found.cause.predicate else found.cause.note,
+        "cause_time_s": at * step,
+        "state": {s: float(trace[s][at]) for s in problem.scenario.surrogate.state},
+    }

@@ -11,6 +11,7 @@ fresh scenarios (their own seed) confirms it, and every reported robustness is e
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
@@ -61,8 +62,62 @@ def synthesize(
     """Controller parameters p (SI) for which every closed loop of the surrogate the attack can
     find satisfies phi_M with robustness at least the margin; `controller` is the current one
     (the `nearest` rule's reference and the first restart). Failure reports the best p found."""
+    settings = settings or scenario.synthesize
     with _one_thread():
+        if settings.select == "inner":
+            return _inner(scenario, model, controller, settings, seed, progress)
         return _synthesize(scenario, model, controller, settings, seed, progress)
+
+
+def _inner(
+    scenario: Scenario,
+    model: ErrorModel | None,
+    controller: Mapping[str, float],
+    settings: SynthesizeSettings,
+    seed: int | None,
+    progress: Progress | None,
+) -> SynthesisResult:
+    """`select inner`: the current controller if its worst case reaches the margin (`nearest`
+    keeps it); otherwise the p nearest it whose worst case reaches `depth` times the most
+    robust worst case the search finds (`robust`), so that a controller that must move lands
+    inside the feasible set, not on its edge, where the surrogate's agreement with the
+    simulator is thinnest."""
+    run = lambda select, margin: _synthesize(  # noqa: E731
+        scenario,
+        model,
+        controller,
+        dataclasses.replace(settings, select=select, margin=margin),
+        seed,
+        progress,
+    )
+    kept = run("nearest", settings.margin)
+    current = _si(scenario, controller)
+    if kept.success and all(math.isclose(kept.controller[k], v) for k, v in current.items()):
+        return _as_inner(kept, settings, None)
+    robust = run("robust", settings.margin)
+    if not robust.success:
+        return _as_inner(robust, settings, robust.robustness)
+    inner = run("nearest", max(settings.margin, settings.depth * robust.robustness))
+    return _as_inner(inner if inner.success else robust, settings, robust.robustness)
+
+
+def _si(scenario: Scenario, controller: Mapping[str, float]) -> dict[str, float]:
+    """The current controller (SI), the template's initial values where not given."""
+    return {**scenario.controller.initial(), **controller}
+
+
+def _as_inner(
+    result: SynthesisResult, settings: SynthesizeSettings, most_robust: float | None
+) -> SynthesisResult:
+    """The record of a pass of `select inner`, its objective saying how the margin was set."""
+    objective = {
+        **result.objective,
+        "select": "inner",
+        "depth": settings.depth,
+        "declared_margin": settings.margin,
+        "most_robust": most_robust,
+    }
+    return dataclasses.replace(result, objective=objective)
 
 
 @contextmanager

@@ -160,7 +160,8 @@ def test_bad_learner_parameters_are_one_line_errors(params, words):
         ErrorLearner(**params).fit(BRAKING, [])
 
 
-def test_clusters_that_miss_the_bound_are_split_until_they_meet_it():
+@pytest.mark.parametrize("domain", ["box", "oblique", "hull"])
+def test_clusters_that_miss_the_bound_are_split_until_they_meet_it(domain):
     # Errors in three steps of theta (a detector locked onto one line or the other): one
     # cluster of it all has bands 1.8 m wide; split where needed, every band is narrow.
     rng = np.random.default_rng(0)
@@ -168,10 +169,13 @@ def test_clusters_that_miss_the_bound_are_split_until_they_meet_it():
     e = np.where(theta < -0.2, 1.8, np.where(theta > 0.2, -1.7, 0.0)) + rng.uniform(
         -0.02, 0.02, 600
     )
+    traces = point_traces(np.column_stack([d, theta]), e, per_trace=20)
+    one = ErrorLearner(clusters=1, region="all", margin=0, domain=domain)
+    one.fit(LANE, traces)
+    assert one.fits_["d_hat"].worst_mean_width > 1.7
+    learner = ErrorLearner(bound=0.1, max_clusters=12, region="all", margin=0, domain=domain)
+    model = learner.fit(LANE, traces)
+    fit = learner.fits_["d_hat"]
+    assert fit.bound_met and fit.clusters <= 12 and fit.worst_mean_width <= 0.1
     X = np.column_stack([d, theta])
-    learner = ErrorLearner(bound=0.1, max_clusters=12, region="all", margin=0)
-    features = np.column_stack([X / X.std(axis=0), e / e.std()])
-    widths = learner._widths(np.zeros(600, dtype=int), X, e)
-    assert widths[0] > 1.7
-    refined, _ = learner._refine(features, X, e, np.zeros(600, dtype=int))
-    assert refined.max() + 1 <= 12 and max(learner._widths(refined, X, e)) <= 0.1
+    assert model.outputs["d_hat"].contains(X, e).all()

@@ -101,7 +101,7 @@ def lane_scenario(options: dict | None = None) -> Scenario:
                 Dynamics("v", Num(0.0), (-18.0, 15.0)),
             ),
             perceive=(
-                PerceptionRelation("d_hat", _n("d"), ("d", "theta")),
+                PerceptionRelation("d_hat", _n("d"), (_n("d"), _n("theta"))),
                 PerceptionRelation("theta_hat", _n("theta")),
                 PerceptionRelation("v_hat", _n("v")),
             ),
@@ -190,7 +190,7 @@ def braking_scenario(options: dict | None = None) -> Scenario:
                 ),
             ),
             perceive=(
-                PerceptionRelation("d_hat", _n("d"), ("d",)),
+                PerceptionRelation("d_hat", _n("d"), (_n("d"),)),
                 PerceptionRelation("v_hat", _n("v")),
             ),
             specs=(no_collision,),
