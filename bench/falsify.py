@@ -54,7 +54,7 @@ from pathlib import Path
 
 from cegis.runtime.falsify.analysis import violation_rate
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
-from cegis.runtime.falsify.executors import Engine
+from cegis.runtime.falsify.executors import InlineEngine
 from cegis.runtime.falsify.problems import ChasingCarsProblem, ScenarioProblem, SyntheticProblem
 from cegis.runtime.falsify.store import Store
 
@@ -85,17 +85,6 @@ CLOSED_LOOPS = {"lane": CANDIDATES["lane"][0], "braking": CANDIDATES["braking"][
 # An episode costs about a second: the closed loops run a smaller budget and leave out VerifAI's bo
 # (seconds per proposal on top).
 LOOP_LEFT_OUT = {("verifai", "bo"), ("cegis", "sobol")}
-
-
-class InlineEngine(Engine):
-    """One thread in this process: the black boxes here cost milliseconds, so a process pool's
-    start-up would dominate (campaign code and results are the same on any engine)."""
-
-    kind = "inline"
-
-    def __init__(self) -> None:
-        self.executor = ThreadPoolExecutor(max_workers=1)
-        self.capacity = 1
 
 
 def make_problem(name: str, controller: dict[str, float] | None = None):

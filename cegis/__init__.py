@@ -1,10 +1,12 @@
 """cegis: counterexample-guided synthesis of perception models and control.
 
-Importing cegis only defines things; the heavy parts (pybullet, torch) load on first use.
+Importing cegis only defines things; the heavy parts (scipy, pybullet, torch) load on first use
+of a name that needs them (see docs/python.md).
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -12,9 +14,51 @@ if TYPE_CHECKING:
 
     import numpy as np
 
+    from cegis.api.falsification import FalsifyResult, Sample, falsify
+    from cegis.api.sampling import AskTell, sampler
+    from cegis.api.space import Normal, Options, Range
+    from cegis.diagnostics import CegisError
     from cegis.runtime.mtl.formula import Formula
 
-__all__ = ["load", "robustness"]
+__all__ = [
+    "AskTell",
+    "CegisError",
+    "FalsifyResult",
+    "Normal",
+    "Options",
+    "Range",
+    "Sample",
+    "falsify",
+    "load",
+    "robustness",
+    "sampler",
+]
+
+# Public name -> the module that defines it, imported on first use.
+_LAZY = {
+    "AskTell": "cegis.api.sampling",
+    "CegisError": "cegis.diagnostics",
+    "FalsifyResult": "cegis.api.falsification",
+    "Normal": "cegis.api.space",
+    "Options": "cegis.api.space",
+    "Range": "cegis.api.space",
+    "Sample": "cegis.api.falsification",
+    "falsify": "cegis.api.falsification",
+    "sampler": "cegis.api.sampling",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'cegis' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
 
 
 def load(path: Any) -> Any:

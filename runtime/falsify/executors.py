@@ -3,7 +3,9 @@
 - local: a process pool (spawn context: each worker starts clean and owns one simulator client),
   one worker per core by default;
 - dask: a Dask distributed cluster via `Client(address).get_executor()`; without an address a
-  LocalCluster is started on 127.0.0.1 only (no dashboard), so nothing listens elsewhere.
+  LocalCluster is started on 127.0.0.1 only (no dashboard), so nothing listens elsewhere;
+- inline: this process, one task at a time, run when it is submitted (a Python objective that
+  returns in microseconds, where a pool's start-up and hand-offs would dominate).
 
 `Engine.recover()` replaces a local pool whose worker died or hung (a process pool cannot cancel a
 running task); on Dask the cluster itself restarts dead workers, and a hung task is abandoned.
@@ -16,7 +18,8 @@ import multiprocessing
 import os
 import signal
 import sys
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any
 
 from cegis.diagnostics import CegisError
@@ -109,6 +112,29 @@ class LocalEngine(Engine):
         self.executor.shutdown(wait=True, cancel_futures=True)
 
 
+class _CallingExecutor(Executor):
+    """Runs each task in the calling thread as it is submitted (so a worker's alarm-based time
+    limit works here too when the caller is the main thread) and returns its finished future."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as error:
+            future.set_exception(error)
+        return future
+
+
+class InlineEngine(Engine):
+    """This process, one task at a time: no start-up, no pickling, no hand-off."""
+
+    kind = "inline"
+
+    def __init__(self) -> None:
+        self.executor = _CallingExecutor()
+        self.capacity = 1
+
+
 class DaskEngine(Engine):
     """A Dask distributed client; a loopback LocalCluster of `workers` when no address is given."""
 
@@ -153,11 +179,13 @@ class DaskEngine(Engine):
 
 
 def open_engine(kind: str, workers: int | None = None, scheduler: str | None = None) -> Engine:
-    """The engine `kind` ("local" or "dask")."""
+    """The engine `kind` ("local", "dask" or "inline")."""
+    if kind == "inline":
+        return InlineEngine()
     if kind == "local":
         if scheduler is not None:
             raise CegisError("--scheduler needs --executor dask")
         return LocalEngine(workers)
     if kind == "dask":
         return DaskEngine(scheduler, workers)
-    raise CegisError(f"unknown executor {kind!r}; choose local or dask")
+    raise CegisError(f"unknown executor {kind!r}; choose local, dask or inline")

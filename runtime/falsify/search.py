@@ -40,29 +40,26 @@ class PerSpecSearch:
             for s in seeds
         ]
         self.batches_ = 0
-        self._turn: int | None = None
 
     def propose(self, n: int) -> list[Assignment]:
         """The next batch, from the sampler whose turn it is."""
-        self._turn = self.batches_ % len(self.samplers)
+        turn = self.batches_ % len(self.samplers)
         self.batches_ += 1
-        return self.samplers[self._turn].propose(n)
+        return self.samplers[turn].propose(n)
 
     def observe(
         self,
         assignments: Sequence[Mapping[str, Value]],
         robustness: Sequence[Mapping[str, float] | None],
     ) -> None:
-        """Feed the last batch back: `robustness` per sample by spec, None for a failed one."""
-        if self._turn is None:
-            raise RuntimeError("observe called before propose")
+        """Feed evaluated samples back (a campaign: the last batch; they need not be
+        proposals): `robustness` per sample by spec, None for a failed one."""
         if len(self.samplers) == 1:
             self.samplers[0].observe(assignments, [_worst(r, self.specs) for r in robustness])
         else:
             for spec, sampler in zip(self.specs, self.samplers, strict=True):
                 values = [math.nan if r is None else r.get(spec, math.nan) for r in robustness]
                 sampler.observe(assignments, values)
-        self._turn = None
 
 
 def _worst(robustness: Mapping[str, float] | None, specs: Sequence[str]) -> float:
