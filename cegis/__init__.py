@@ -15,6 +15,15 @@ if TYPE_CHECKING:
     import numpy as np
 
     from cegis.api.falsification import FalsifyResult, Sample, falsify
+    from cegis.api.loop import (
+        CheckResult,
+        Simulation,
+        SynthesisRecord,
+        check,
+        learn,
+        simulate,
+        synthesize,
+    )
     from cegis.api.sampling import AskTell, sampler
     from cegis.api.space import Normal, Options, Range
     from cegis.diagnostics import CegisError
@@ -23,21 +32,35 @@ if TYPE_CHECKING:
 __all__ = [
     "AskTell",
     "CegisError",
+    "CheckResult",
     "FalsifyResult",
     "Normal",
     "Options",
     "Range",
     "Sample",
+    "Simulation",
+    "SynthesisRecord",
+    "check",
     "falsify",
+    "learn",
     "load",
     "robustness",
     "sampler",
+    "simulate",
+    "synthesize",
 ]
 
 # Public name -> the module that defines it, imported on first use.
 _LAZY = {
     "AskTell": "cegis.api.sampling",
     "CegisError": "cegis.diagnostics",
+    "CheckResult": "cegis.api.loop",
+    "Simulation": "cegis.api.loop",
+    "SynthesisRecord": "cegis.api.loop",
+    "check": "cegis.api.loop",
+    "learn": "cegis.api.loop",
+    "simulate": "cegis.api.loop",
+    "synthesize": "cegis.api.loop",
     "FalsifyResult": "cegis.api.falsification",
     "Normal": "cegis.api.space",
     "Options": "cegis.api.space",

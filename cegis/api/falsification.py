@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import pickle
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -267,6 +268,17 @@ def falsify(
         sampler_params=dict(sampler_params or {}),
     )
     engine, owned = _engine(executor, workers, problem)
+    if (
+        engine.kind == "inline"
+        and timeout
+        and threading.current_thread() is not threading.main_thread()
+    ):
+        warnings.warn(
+            "cegis.falsify: a timeout is enforced in this process only from its main thread; "
+            "here an objective that hangs is not stopped (use workers=2 or more)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     with stores.Store(":memory:" if store is None else store) as kept:
         campaign = Campaign(problem, config, kept, _listener(progress, problem, budget))
         try:

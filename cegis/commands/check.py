@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -34,32 +33,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cegis.runtime.falsify.run import Execution
-    from cegis.runtime.loop.algorithm import CheckOptions, check
-    from cegis.runtime.report.html import write_report
+    from cegis.api.loop import check
+    from cegis.runtime.report.html import REPORT
 
     scenario = _load(args.scenario)
     if args.resume and not args.out:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
-    first_seed = 0 if args.seed is None else args.seed
     cap = 10 if args.max_iterations is None else args.max_iterations
-    if cap < 1:
-        raise CegisError(f"--max-iterations must be at least 1, got {cap}")
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = Path(args.out or f"runs/{scenario.name}-{stamp}")
-    execution = Execution(args.executor, args.workers, args.scheduler)
-    options = CheckOptions(first_seed, cap, execution, args.resume)
-    table = _Table(scenario)
-    result = check(scenario, out, options, table)
-    report = write_report(out)
-    print(
-        f"{result['status']} ({result['reason']}) after {len(result['iterations'])} "
-        f"iterations, {result['simulations']} simulations, "
-        f"{result['counterexamples']} counterexamples"
+    result = check(
+        scenario,
+        seed=0 if args.seed is None else args.seed,
+        out=args.out,
+        max_iterations=cap,
+        workers=args.workers,
+        executor=args.executor,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        on_phase=_Table(scenario),
     )
-    print(f"wrote {out / 'result.json'}, {report}")
+    print(
+        f"{result.status} ({result.reason}) after {len(result.iterations)} "
+        f"iterations, {result.simulations} simulations, "
+        f"{result.counterexamples} counterexamples"
+    )
+    print(f"wrote {result.out / 'result.json'}, {result.out / REPORT}")
     sys.stdout.flush()
-    return EXIT[result["status"]]
+    return EXIT[result.status]
 
 
 def _load(path: str) -> Any:

@@ -15,7 +15,6 @@ input with a one-line error.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -63,30 +62,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
+    from cegis.api.loop import learn
     from cegis.runtime.surrogate.describe import describe
-    from cegis.runtime.surrogate.error_model import ErrorModel
-    from cegis.runtime.surrogate.learn import fit_model
-    from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
 
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise CegisError(f"--out {out}: no folder {out.parent}")
-    runs = [read_run(folder) for folder in args.runs]
-    scenario, notes = run_scenario(runs, args.scenario)
-    for note in notes:
-        print(note, file=sys.stderr)
-    progress = _progress("replaying safe samples") if args.include_safe else None
-    traces, labels = run_traces(scenario, runs, args.include_safe, progress=progress)
-    settings = scenario.learn
-    if args.region:
-        settings = dataclasses.replace(settings, region=args.region)
-    model = fit_model(scenario, traces, settings, [str(r.folder) for r in runs], labels)
-    provenance = dict(model.provenance)
-    provenance["data"] = {**provenance["data"], "include_safe": bool(args.include_safe)}
-    model = ErrorModel(model.outputs, provenance)
-    model.save(out)
+    model = learn(
+        args.runs,
+        out=args.out,
+        scenario=args.scenario,
+        include_safe=args.include_safe,
+        region=args.region,
+        notes=lambda note: print(note, file=sys.stderr),
+        progress=_progress("replaying safe samples") if args.include_safe else None,
+    )
     print(describe(model))
-    print(f"wrote {out}")
+    print(f"wrote {Path(args.out)}")
     return 0
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 from cegis.cli import NO_VERDICT
@@ -39,10 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.api.loop import run_simulation
     from cegis.commands.values import parse_controller, parse_params
     from cegis.lang import load
-    from cegis.runtime.mtl.monitor import evaluate_specs
-    from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 
     scenario = load(args.scenario)
     params = scenario.params.complete(parse_params(scenario, args.param))
@@ -50,35 +48,20 @@ def run(args: argparse.Namespace) -> int:
     if args.gif:
         output_file(args.gif, "--gif")
     frames: list = []
-    options = EpisodeOptions(on_frame=frames.append if args.gif else None)
     try:
-        trace = run_episode(scenario, params, controller, options)
-        robustness = evaluate_specs(scenario.specs, trace)
+        episode = run_simulation(
+            scenario, params, controller, on_frame=frames.append if args.gif else None
+        )
     except Exception as error:  # the episode, not the input: no verdict
         print(f"cegis simulate: no verdict: {describe_failure(error)}", file=sys.stderr)
         return NO_VERDICT
     if args.gif:
         write_gif(args.gif, frames, scenario.step)
-    shown_params = {p.name: p.in_unit(params[p.name]) for p in scenario.params.params}
-    shown_controller = {
-        p.name: p.in_unit(trace.controller[p.name]) for p in scenario.controller.params
-    }
     if args.json:
-        record = trace.to_json()
-        output = {
-            "scenario": scenario.name,
-            "params": shown_params,
-            "controller": shown_controller,
-            "dt": trace.dt,
-            "robustness": {k: _finite(v) for k, v in robustness.items()},
-            "signals": record["signals"],
-            "perception": record["perception"],
-            "controls": record["controls"],
-        }
-        sys.stdout.write(json.dumps(output) + "\n")
+        sys.stdout.write(json.dumps(episode.to_json()) + "\n")
     else:
-        _print_summary(scenario, shown_params, shown_controller, robustness, trace)
-    return 0 if all(value >= 0 for value in robustness.values()) else 1
+        _print_summary(scenario, episode)
+    return 1 if episode.violated else 0
 
 
 def write_gif(path: str, frames: list, step: float) -> None:
@@ -103,11 +86,7 @@ def write_gif(path: str, frames: list, step: float) -> None:
         raise CegisError(f"--gif: cannot write {path}: {error.strerror or error}") from error
 
 
-def _finite(value: float) -> float | None:
-    return value if math.isfinite(value) else None
-
-
-def _print_summary(scenario, params, controller, robustness, trace) -> None:
+def _print_summary(scenario, episode) -> None:
     def show(values: dict, declared) -> str:
         units = {p.name: p.unit for p in declared}
         return ", ".join(
@@ -117,9 +96,10 @@ def _print_summary(scenario, params, controller, robustness, trace) -> None:
             for k, v in values.items()
         )
 
+    trace = episode.trace
     print(f"scenario {scenario.name}: {trace.length} samples, dt {trace.dt:g} s")
-    print(f"  params      {show(params, scenario.params.params)}")
-    print(f"  controller  {show(controller, scenario.controller.params)}")
-    for name, value in robustness.items():
+    print(f"  params      {show(episode.params, scenario.params.params)}")
+    print(f"  controller  {show(episode.controller, scenario.controller.params)}")
+    for name, value in episode.values.items():
         verdict = "holds" if value >= 0 else "VIOLATED"
         print(f"  spec {name:<16} robustness {value:+.4g}  {verdict}")

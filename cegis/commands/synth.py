@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.files import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,11 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.api.loop import run_synthesis, scenario_of
     from cegis.commands.values import parse_controller
-    from cegis.lang import load
-    from cegis.runtime.surrogate.error_model import load as load_model
-    from cegis.runtime.synthesis.progress import SynthesisProgress
-    from cegis.runtime.synthesis.search import synthesize
 
     if not Path(args.scenario).is_file():
         raise CegisError(f"{args.scenario}: no such scenario file")
@@ -52,19 +48,11 @@ def run(args: argparse.Namespace) -> int:
         raise CegisError(f"--out {out}: exists and is not a folder")
     if args.seed is not None and args.seed < 0:
         raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
-    scenario = load(args.scenario)
-    model = load_model(args.model) if args.model else None
+    scenario = scenario_of(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
-    progress = SynthesisProgress(scenario.synthesize.iterations)
-    try:
-        result = synthesize(scenario, model, controller, seed=args.seed, progress=progress)
-    finally:
-        progress.close()
-    record = result.to_json(scenario)
-    path = out / "synthesis.json"
-    write_json(path, record)
-    _print(record, path)
-    return 0 if result.success else 1
+    record = run_synthesis(scenario, args.model, controller, args.seed, out, True).to_json()
+    _print(record, out / "synthesis.json")
+    return 0 if record["status"] == "success" else 1
 
 
 def _print(record: dict[str, Any], path: Path) -> None:
