@@ -267,20 +267,10 @@ def falsify(
         retries=0,
         sampler_params=dict(sampler_params or {}),
     )
-    engine, owned = _engine(executor, workers, problem)
-    if (
-        engine.kind == "inline"
-        and timeout
-        and threading.current_thread() is not threading.main_thread()
-    ):
-        warnings.warn(
-            "cegis.falsify: a timeout is enforced in this process only from its main thread; "
-            "here an objective that hangs is not stopped (use workers=2 or more)",
-            RuntimeWarning,
-            stacklevel=2,
-        )
     with stores.Store(":memory:" if store is None else store) as kept:
         campaign = Campaign(problem, config, kept, _listener(progress, problem, budget))
+        campaign.prepare(resume=store is not None)  # a store of another campaign: refused now
+        engine, owned = _engine(executor, workers, problem, timeout)
         try:
             result = campaign.run(engine, resume=store is not None, stop_when_found=stop_at_first)
         finally:
@@ -326,7 +316,9 @@ def _problem(objective: Any, space: ParamSpace, specs: Specs, dt: float) -> Func
     return FunctionProblem(objective, space, names)
 
 
-def _engine(executor: str | Engine, workers: int, problem: FunctionProblem) -> tuple[Engine, bool]:
+def _engine(
+    executor: str | Engine, workers: int, problem: FunctionProblem, timeout: float | None
+) -> tuple[Engine, bool]:
     """The engine to run on, and whether it is ours to close."""
     if isinstance(executor, Engine):
         return executor, False
@@ -336,18 +328,24 @@ def _engine(executor: str | Engine, workers: int, problem: FunctionProblem) -> t
         return DaskEngine(None, workers), True
     if executor != "local":
         raise CegisError(f"unknown executor {executor!r}; choose local or dask, or an Engine")
-    if workers == 1:
-        return InlineEngine(), True
-    why = _unportable(problem.objective)
-    if why is None:
+    why = None if workers == 1 else _unportable(problem.objective)
+    if workers > 1 and why is None:
         return LocalEngine(workers), True
-    warnings.warn(
-        f"cegis.falsify: the objective cannot go to worker processes ({why}); running every "
-        "sample in this process instead of on the workers asked for (results are the same)",
-        RuntimeWarning,
-        stacklevel=3,
-    )
+    if why is not None:
+        _warn(
+            f"the objective cannot go to worker processes ({why}); running every sample in "
+            "this process instead of on the workers asked for (results are the same)"
+        )
+    if timeout and threading.current_thread() is not threading.main_thread():
+        _warn(
+            "a timeout is enforced in this process only from its main thread; here an "
+            "objective that hangs is not stopped (workers=2 or more would stop it)"
+        )
     return InlineEngine(), True
+
+
+def _warn(message: str) -> None:
+    warnings.warn(f"cegis.falsify: {message}", RuntimeWarning, stacklevel=4)
 
 
 def _unportable(objective: Any) -> str | None:

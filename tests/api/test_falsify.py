@@ -233,3 +233,20 @@ def test_import_cegis_is_light_and_every_public_name_resolves():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert set(cegis.__all__) <= set(dir(cegis))
+
+
+def test_a_timeout_it_cannot_enforce_is_said():
+    import threading
+
+    caught = []
+
+    def run():
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            cegis.falsify(mean_input, SPACE, sampler="random", budget=2, timeout=1.0)
+        caught.extend(str(w.message) for w in seen)
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    worker.join()
+    assert any("only from its main thread" in m for m in caught)
