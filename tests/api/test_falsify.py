@@ -6,6 +6,7 @@ import pickle
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -250,3 +251,11 @@ def test_a_timeout_it_cannot_enforce_is_said():
     worker.start()
     worker.join()
     assert any("only from its main thread" in m for m in caught)
+
+
+def test_a_scenario_file_gives_the_space_in_its_declared_units():
+    lane = Path(__file__).resolve().parents[2] / "scenarios" / "lane.scn"
+    result = cegis.falsify(lambda p: 25 - p["v0"], lane, sampler="sobol", budget=8, seed=0)
+    assert [set(s.params) for s in result.samples] == [{"d0", "theta0", "v0"}] * 8
+    assert all(15 <= s.params["v0"] <= 25 for s in result.samples)  # km/h, as declared
+    assert all(s.robustness == pytest.approx(25 - s.params["v0"]) for s in result.samples)
