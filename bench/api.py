@@ -3,10 +3,12 @@
 1. `cegis.falsify` with the random sampler on an objective that returns at once: the time the
    API and the campaign spend per sample of their own (the whole call, less the objective's
    time), which must stay under 0.5 ms.
-2. The bayesian sampler's suggestion time on a 14-input function: through the API (ask/tell,
-   and cegis.falsify) against the existing campaign path (Campaign on a problem object, as
-   bench/falsify.py runs it); the API must stay within 10% of it. All three propose the same
-   points (same seed, same batches), so they do the same GP work.
+2. The bayesian sampler's suggestion time on a 14-input function: the CPU time spent in the
+   search's `propose` (what suggests the points) through the API (ask/tell, and
+   cegis.falsify) against the existing campaign path (Campaign on a problem object, as
+   bench/falsify.py runs it), which must stay within 10%; and each path's whole CPU time per
+   sample. All three propose the same points (same seed, same batches), so they do the same
+   GP work. CPU time, not wall time: other processes on a shared machine then matter less.
 
     python bench/api.py                 # about a minute on one core
     python bench/api.py --budget 200 --repeats 5
@@ -24,6 +26,7 @@ from typing import Any
 import cegis
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import InlineEngine
+from cegis.runtime.falsify.search import PerSpecSearch
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.scenario import Param, ParamSpace, Range
 from cegis.runtime.trace import Trace
@@ -69,27 +72,54 @@ def overhead(budget: int) -> float:
     return 1000 * own / budget
 
 
-def through_campaign(budget: int, batch: int) -> float:
+class SuggestionClock:
+    """CPU time spent in PerSpecSearch.propose while active (every path proposes through it)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._propose = PerSpecSearch.propose
+
+    def __enter__(self) -> SuggestionClock:
+        clock, propose = self, self._propose
+
+        def timed(search: PerSpecSearch, n: int) -> Any:
+            start = time.process_time()
+            try:
+                return propose(search, n)
+            finally:
+                clock.seconds += time.process_time() - start
+
+        PerSpecSearch.propose = timed  # type: ignore[method-assign]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        PerSpecSearch.propose = self._propose  # type: ignore[method-assign]
+
+
+def through_campaign(budget: int, batch: int) -> None:
     config = CampaignConfig(sampler="bayesian", budget=budget, seed=0, batch=batch, timeout=None)
-    start = time.perf_counter()
     with Store(":memory:") as store, InlineEngine() as engine:
         Campaign(MeanInputProblem(), config, store).run(engine)
-    return 1000 * (time.perf_counter() - start) / budget
 
 
-def through_falsify(budget: int, batch: int) -> float:
-    start = time.perf_counter()
+def through_falsify(budget: int, batch: int) -> None:
     cegis.falsify(mean_input, SPACE, sampler="bayesian", budget=budget, seed=0, batch=batch)
-    return 1000 * (time.perf_counter() - start) / budget
 
 
-def through_ask_tell(budget: int, batch: int) -> float:
-    start = time.perf_counter()
+def through_ask_tell(budget: int, batch: int) -> None:
     search = cegis.sampler("bayesian", SPACE, seed=0)
     for _ in range(0, budget, batch):
         points = search.ask_dicts(batch)
         search.tell(points, [mean_input(p) for p in points])
-    return 1000 * (time.perf_counter() - start) / budget
+
+
+def measure(run: Any, budget: int, batch: int) -> tuple[float, float]:
+    """(suggestion, whole) CPU ms per sample of one run."""
+    start = time.process_time()
+    with SuggestionClock() as clock:
+        run(budget, batch)
+    whole = time.process_time() - start
+    return 1000 * clock.seconds / budget, 1000 * whole / budget
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -107,15 +137,19 @@ def main(argv: list[str] | None = None) -> int:
         f"(median of {args.repeats} runs of {args.random_budget}; limit 0.5 ms)"
     )
     paths = {"campaign": through_campaign, "falsify": through_falsify, "ask/tell": through_ask_tell}
-    times: dict[str, list[float]] = {name: [] for name in paths}
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in paths}
     for _ in range(args.repeats):  # interleaved, so a busy moment hits every path alike
         for name, run in paths.items():
-            times[name].append(run(args.budget, args.batch))
-    base = statistics.median(times["campaign"])
-    print(f"bayesian sampler, 14 inputs, {args.budget} samples in batches of {args.batch}:")
-    for name, values in times.items():
-        ms = statistics.median(values)
-        print(f"  {name:9s} {ms:7.2f} ms per sample  ({ms / base - 1:+.1%} vs the campaign path)")
+            times[name].append(measure(run, args.budget, args.batch))
+    suggest = {n: statistics.median(s for s, _ in v) for n, v in times.items()}
+    whole = {n: statistics.median(w for _, w in v) for n, v in times.items()}
+    print(f"bayesian sampler, 14 inputs, {args.budget} samples in batches of {args.batch}, CPU ms:")
+    for name in paths:
+        print(
+            f"  {name:9s} suggestion {suggest[name]:6.2f} ms per sample "
+            f"({suggest[name] / suggest['campaign'] - 1:+.1%} vs the campaign path), "
+            f"whole {whole[name]:6.2f} ms ({whole[name] / whole['campaign'] - 1:+.1%})"
+        )
     return 0
 
 
