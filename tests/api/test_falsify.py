@@ -259,3 +259,13 @@ def test_a_scenario_file_gives_the_space_in_its_declared_units():
     assert [set(s.params) for s in result.samples] == [{"d0", "theta0", "v0"}] * 8
     assert all(15 <= s.params["v0"] <= 25 for s in result.samples)  # km/h, as declared
     assert all(s.robustness == pytest.approx(25 - s.params["v0"]) for s in result.samples)
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_samples_of_this_process():
+    # about 30 s: a loopback LocalCluster of two workers starts and stops
+    one = cegis.falsify(mean_input, SPACE, sampler="bayesian", budget=16, seed=2)
+    dask = cegis.falsify(
+        mean_input, SPACE, sampler="bayesian", budget=16, seed=2, executor="dask", workers=2
+    )
+    assert [s.values for s in dask.samples] == [s.values for s in one.samples]
