@@ -373,12 +373,12 @@ class LearnSettings:
     """
 
     method: str = field(default="gmm", metadata={"choices": ("kmeans", "gmm")})
-    domain: str = field(default="box", metadata={"choices": DOMAINS})
+    domain: str = field(default="hull", metadata={"choices": DOMAINS})
     clusters: int = field(default=0, metadata={"min": 0, "max": 50})
-    max_clusters: int = field(default=8, metadata={"min": 1, "max": 50})
-    bound: float = field(default=1.0, metadata={"min": 0.0})
+    max_clusters: int = field(default=20, metadata={"min": 1, "max": 50})
+    bound: float = field(default=0.5, metadata={"min": 0.0})
     miss_gap: float = field(default=0.5, metadata={"min": 0.0})
-    margin: float = field(default=2.0, metadata={"min": 0.0, "max": 100.0})
+    margin: float = field(default=0.0, metadata={"min": 0.0, "max": 100.0})
     region: str = field(default="safe", metadata={"choices": ("safe", "all")})
     seed: int = field(default=0, metadata=SEED)
 

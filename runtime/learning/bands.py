@@ -227,7 +227,7 @@ def _band_lp(
     z_par.value, e_par.value = _padded(zs, z_par.shape[0]), _padded(es, z_par.shape[0])
     v_par.value, c_par.value = _padded(corners, v_par.shape[0]), weight @ z / weight.sum()
     with contextlib.suppress(cp.error.SolverError):
-        problem.solve(solver=_solver())
+        problem.solve(solver=_solver(), warm_start=False)
     if problem.status not in ("optimal", "optimal_inaccurate") or a_low.value is None:
         return np.zeros(m), float(e.min()), np.zeros(m), float(e.max())
     return (

@@ -78,6 +78,11 @@ class ErrorLearner:
         """Learn E for every output with an `E(...)` term from `traces` (`runs`: the folders
         they came from, for the provenance; `labels` name the traces in error messages)."""
         check_fields(self.settings, lambda name: f"learn {name}")
+        if self.settings.margin > 0 and self.settings.domain != "box":
+            raise CegisError(
+                f"learn margin {self.settings.margin:g} widens box domains only: use margin 0 "
+                f"with domain {self.settings.domain}, or domain box"
+            )
         self.points_ = point_sets(scenario, traces, self.settings.region, labels)
         outputs: dict[str, OutputModel] = {}
         self.fits_: dict[str, OutputFit] = {}

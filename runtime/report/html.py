@@ -17,6 +17,7 @@ from cegis.runtime.loop.rundir import RESULT, model_regions, read_json
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.surrogate.error_model import load
+from cegis.runtime.synthesis.result import worst_case_lines
 from cegis.runtime.trace import Trace
 
 REPORT = "report.html"
@@ -227,6 +228,12 @@ def _details(it: dict[str, Any], root: Path) -> str:
         f"<li>Synthesis: {e(str(synthesis.get('status')))} ({e(str(synthesis.get('reason')))}); "
         f"worst-case robustness on the surrogate {_number(_overall(synthesis))}.</li>"
     )
+    if synthesis.get("status") != "success" and synthesis.get("worst_case"):
+        worst = "\n".join(worst_case_lines(synthesis["worst_case"]))
+        lines.append(
+            "<li>Why no controller is feasible: the best one's worst case on the model "
+            f"(the clusters and band positions the adversary played):<pre>{e(worst)}</pre></li>"
+        )
     falsified = it.get("falsification")
     if falsified:
         rate = falsified["violation_rate"]

@@ -3,6 +3,7 @@
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cegis.diagnostics import CegisError
@@ -193,3 +194,18 @@ def test_parse_formula_syntax_error_is_positioned():
         parse_formula("always[0:10] (x >= 0")
     (d,) = error.value.diagnostics
     assert (d.code, d.line, d.column) == ("E103", 1, 14)
+
+
+def test_e_takes_features_of_the_surrogate_state_in_si(tmp_path):
+    from cegis.lang import load
+
+    text = (ROOT / "scenarios" / "lane.scn").read_text()
+    text = text.replace("E(d, theta)", "E(d + 6 m * sin(theta), theta)")
+    text = text.replace('"../specs/lane.mtl"', f'"{ROOT / "specs" / "lane.mtl"}"')
+    path = tmp_path / "features.scn"
+    path.write_text(text)
+    relation = load(path).surrogate.perceive[0]
+    assert relation.error_inputs == ("d + 6 * sin(theta)", "theta")
+    states = {"d": np.array([0.5]), "theta": np.array([0.1]), "v": np.array([5.0])}
+    expected = np.array([[0.5 + 6 * np.sin(0.1), 0.1]])
+    assert relation.feature_values(states) == pytest.approx(expected)

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from cegis.runtime.learning.bands import fit_band, loo_box
+from cegis.runtime.learning.bands import fit_band, fit_domain, loo_box
+from cegis.runtime.surrogate.error_model import Polytope
 
 
 def test_points_on_two_parallel_lines_give_exactly_those_lines():
@@ -56,3 +57,47 @@ def test_margins_widen_box_and_band_by_their_leave_one_out_gaps():
     wide, _ = fit_band(X, np.array([0.0, 0.1, -0.1, 0.0]), margin=2.0)
     assert tight.domain.high == (4.0,) and wide.domain.high == (8.0,)
     assert wide.up(np.array([[1.0]])) > 0.1 and wide.low(np.array([[2.0]])) < -0.1
+
+
+def test_a_band_does_not_depend_on_the_bands_fitted_before_it():
+    # The LP is built once per shape and re-solved; a warm start from the last solution
+    # would make a model depend on what else the process learned (found by comparing
+    # `cegis model fit` with `cegis.learn` in one process).
+    rng = np.random.default_rng(1)
+    X, e = rng.uniform(-1, 1, (20, 2)), rng.normal(size=20)
+    first, _ = fit_band(X, e)
+    fit_band(rng.uniform(-1, 1, (20, 2)), rng.normal(size=20))
+    again, _ = fit_band(X, e)
+    assert again == first
+
+
+@pytest.mark.parametrize("kind", ["oblique", "hull"])
+def test_a_polytope_domain_holds_its_points_in_numpy_and_torch_and_less_than_the_box(kind):
+    # A diagonal strip of states (the lane detector's look-ahead offset d + 6 sin(theta)):
+    # the box around it is mostly empty, a polytope in the strip's axes is not.
+    import torch
+
+    rng = np.random.default_rng(3)
+    d = rng.uniform(-1, 1, 300)
+    theta = (1.5 - d) / 6 + rng.uniform(-0.02, 0.02, 300)
+    X = np.column_stack([d, theta])
+    domain = fit_domain(X, kind, X.std(axis=0))
+    assert isinstance(domain, Polytope)
+    assert domain.holds(X).all() and domain.holds(torch.from_numpy(X)).all()
+    box = fit_domain(X, "box")
+    grid = np.column_stack(
+        [g.ravel() for g in np.meshgrid(*map(np.linspace, box.low, box.high, [60, 60]))]
+    )
+    share = domain.holds(grid).mean()
+    assert share < 0.2  # the box's corners, where no state was seen, are left out
+    e = 0.3 * d
+    cluster, _ = fit_band(X, e, domain=domain)
+    corners = domain.vertices()
+    assert (cluster.low(corners) <= cluster.up(corners)).all()
+    assert (cluster.low(X) <= e + 1e-9).all() and (e <= cluster.up(X) + 1e-9).all()
+
+
+def test_the_box_domain_is_the_bounding_box():
+    X = np.array([[0.0, 1.0], [2.0, -1.0], [1.0, 0.5]])
+    box = fit_domain(X, "box")
+    assert box.low == (0.0, -1.0) and box.high == (2.0, 1.0)

@@ -36,6 +36,7 @@ learners = st.builds(
     max_clusters=st.integers(1, 5),
     bound=st.sampled_from([0.0, 0.5, 100.0]),
     margin=st.sampled_from([0.0, 2.0]),
+    domain=st.just("box"),
     region=st.just("all"),
     seed=st.integers(0, 3),
 )
@@ -153,6 +154,8 @@ def test_no_traces_give_the_exact_model():
         ({"bound": math.nan}, "bound must be"),
         ({"margin": -1.0}, "margin must be"),
         ({"region": "near"}, "region must be one of"),
+        ({"domain": "ball"}, "domain must be one of"),
+        ({"margin": 2.0, "domain": "hull"}, "widens box domains only"),
     ],
 )
 def test_bad_learner_parameters_are_one_line_errors(params, words):
