@@ -3,7 +3,7 @@ clusters (domain box, band ends as formulas, points) and miss regions, in the st
 
 from __future__ import annotations
 
-from cegis.runtime.surrogate.error_model import ErrorModel
+from cegis.runtime.surrogate.error_model import Domain, ErrorModel, Polytope
 
 
 def _number(value: float) -> str:
@@ -25,6 +25,14 @@ def _box_text(low: tuple[float, ...], high: tuple[float, ...], inputs, units) ->
         unit = f" {units[name]}" if units.get(name) else ""
         parts.append(f"{name} in [{_number(lo)}, {_number(hi)}]{unit}")
     return ", ".join(parts)
+
+
+def _domain_text(domain: Domain, inputs, units) -> str:
+    """A box as its sides; a polytope as its faces within the box around it."""
+    box = _box_text(domain.low, domain.high, inputs, units)
+    if isinstance(domain, Polytope):
+        return f"a polytope of {len(domain.b)} faces within {box}"
+    return box
 
 
 def describe(model: ErrorModel) -> str:
@@ -63,8 +71,7 @@ def describe(model: ErrorModel) -> str:
         )
         for j, c in enumerate(output.clusters, 1):
             lines.append(
-                f"  cluster {j} ({c.points} points): "
-                f"{_box_text(c.domain.low, c.domain.high, output.inputs, units)}"
+                f"  cluster {j} ({c.points} points): {_domain_text(c.domain, output.inputs, units)}"
             )
             lines.append(
                 f"    error from {_formula(c.low.coef, c.low.bias, output.inputs)} "

@@ -23,7 +23,7 @@ import numpy as np
 from cegis.runtime.learning.coverage import check_matches
 from cegis.runtime.learning.data import PointSet, point_sets
 from cegis.runtime.scenario import Scenario
-from cegis.runtime.surrogate.error_model import TOLERANCE, ErrorModel, OutputModel
+from cegis.runtime.surrogate.error_model import TOLERANCE, Domain, ErrorModel, OutputModel, Polytope
 from cegis.runtime.trace import Trace
 
 _GRID = 160
@@ -209,11 +209,26 @@ def _bands_1d(
     return path
 
 
+def _outline(domain: Domain) -> np.ndarray:
+    """The domain's outline in its first two inputs, counter-clockwise: a box's rectangle, or
+    the convex hull of a polytope's corners projected there."""
+    if not isinstance(domain, Polytope):
+        (x0, y0), (x1, y1) = domain.low[:2], domain.high[:2]
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    from scipy.spatial import ConvexHull, QhullError
+
+    corners = domain.vertices()[:, :2]
+    try:
+        return corners[ConvexHull(corners).vertices]
+    except (QhullError, ValueError):  # flat: its extreme corners along the first input
+        return corners[[np.argmin(corners[:, 0]), np.argmax(corners[:, 0])]]
+
+
 def _heat_maps(
     output: OutputModel, points: PointSet | None, units: dict[str, str], path: Path
 ) -> Path:
     from matplotlib.figure import Figure
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Polygon, Rectangle
 
     low_x, high_x = _extent(output, points)
     k = len(output.inputs)
@@ -241,9 +256,10 @@ def _heat_maps(
         image = ax.pcolormesh(A, B, values.reshape(A.shape), cmap="viridis", shading="auto")
         fig.colorbar(image, ax=ax)
         for j, cluster in enumerate(output.clusters):
-            (x0, y0), (x1, y1) = cluster.domain.low[:2], cluster.domain.high[:2]
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec=_colour(j), lw=1.4))
-            ax.text(x0, y1, str(j + 1), color=_colour(j), fontsize=7, va="bottom")
+            outline = _outline(cluster.domain)
+            ax.add_patch(Polygon(outline, closed=True, fill=False, ec=_colour(j), lw=1.4))
+            top = outline[np.argmax(outline[:, 1])]
+            ax.text(top[0], top[1], str(j + 1), color=_colour(j), fontsize=7, va="bottom")
         for region in output.miss_regions:
             (x0, y0), (x1, y1) = region.domain.low[:2], region.domain.high[:2]
             ax.add_patch(
@@ -256,8 +272,8 @@ def _heat_maps(
         ax.set_title(title, fontsize=9)
     others = ", ".join(f"{n} = {v:.3g}" for n, v in zip(output.inputs[2:], rest, strict=True))
     fig.suptitle(
-        f"learned perception error model of {output.output}: 0 where E = {{0}}; boxes: "
-        f"clusters (numbered), hatched: inf possible; dots: data"
+        f"learned perception error model of {output.output}: 0 where E = {{0}}; outlines: "
+        f"cluster domains (numbered), hatched: inf possible; dots: data"
         + (f"; {others}" if others else ""),
         fontsize=9,
     )
