@@ -1,13 +1,16 @@
-"""Benchmark of surrogate learning: fitting the error model to 40 braking counterexample traces.
+"""Benchmark of surrogate learning: fitting the error model to counterexample traces.
 
-    python bench/learn.py [RUN_DIR] [--traces 40] [--repeat 5] [--method gmm|kmeans]
+    python bench/learn.py [RUN_DIR ...] [--traces 40] [--repeat 5] [--method gmm|kmeans]
+        [--domain box|oblique|hull]
 
-RUN_DIR is a run folder of `cegis falsify scenarios/braking.scn` (e.g. the paper's first
-controller: --controller p1=25,p2=7.02 --sampler random --budget 200 --seed 8). Without one, a
-campaign of 120 random samples with that controller is run first into a temporary folder (a few
+RUN_DIRs are run folders of `cegis falsify` of one scenario (their counterexamples are pooled in
+order), e.g. the paper's first braking controller (--controller p1=25,p2=7.02 --sampler random
+--budget 200 --seed 8), or lane's first controller for `--traces 200` (two 200-sample Bayesian
+campaigns of p1=-0.5,p2=-0.8 hold about 300 counterexample traces). Without one, a campaign of
+120 random samples of the braking controller is run first into a temporary folder (a few
 minutes). Prints the data size, then the median wall and CPU time of `fit_model` over --repeat
 fits of the first --traces counterexample traces with the scenario's `learn` settings, and the
-clusters found. The goal is under 5 s.
+clusters found. Goals: 40 braking traces under 5 s, 200 lane traces under 10 s.
 """
 
 from __future__ import annotations
@@ -25,26 +28,30 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("run", nargs="?", help="a braking run folder (default: make one)")
+    parser.add_argument("runs", nargs="*", help="run folders of one scenario (default: make one)")
     parser.add_argument("--traces", type=int, default=40)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--method", choices=("gmm", "kmeans"))
+    parser.add_argument("--domain", choices=("box", "oblique", "hull"))
     args = parser.parse_args()
 
     from cegis.runtime.learning.data import point_sets
     from cegis.runtime.learning.learn import fit_model
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
-    folder = Path(args.run) if args.run else _campaign()
-    run = read_run(folder)
-    scenario, _ = run_scenario([run])
-    traces, _ = run_traces(scenario, [run])
+    folders = [Path(r) for r in args.runs] or [_campaign()]
+    runs = [read_run(folder) for folder in folders]
+    scenario, _ = run_scenario(runs)
+    traces, _ = run_traces(scenario, runs)
     traces = traces[: args.traces]
+    folder = ", ".join(str(f) for f in folders)
     if len(traces) < args.traces:
-        print(f"note: {folder} holds only {len(traces)} counterexample traces", file=sys.stderr)
+        print(f"note: {folder} hold only {len(traces)} counterexample traces", file=sys.stderr)
     settings = scenario.learn
     if args.method:
         settings = dataclasses.replace(settings, method=args.method)
+    if args.domain:
+        settings = dataclasses.replace(settings, domain=args.domain)
     data = point_sets(scenario, traces, settings.region)
     sizes = ", ".join(f"{o}: {len(p)} points" for o, p in data.items())
     print(f"{scenario.name}: {len(traces)} counterexample traces of {folder} ({sizes})")
@@ -58,7 +65,7 @@ def main() -> int:
     print(
         f"fit_model: median {statistics.median(walls):.2f} s wall, "
         f"{statistics.median(cpus):.2f} s CPU over {args.repeat} fits "
-        f"(min {min(walls):.2f} s, max {max(walls):.2f} s wall); goal < 5 s"
+        f"(min {min(walls):.2f} s, max {max(walls):.2f} s wall)"
     )
     for name, output in model.outputs.items():
         fit = model.provenance["fit"][name]

@@ -369,7 +369,9 @@ class LearnSettings:
     members lie within `miss_gap` (standardised X_M units) of one another. Boxes and bands are
     widened by `margin` times their leave-one-out margins (0: the paper's smallest box and
     tightest band). `region` "safe" keeps each trace up to its first exit from phi_M's safe set,
-    "all" every step.
+    "all" every step. `folds` > 1 also measures the model's held-out coverage: the share of each
+    trace's perception samples inside the model learned without it, `folds`-fold over whole
+    traces (0: not measured; it costs `folds` more fits).
     """
 
     method: str = field(default="gmm", metadata={"choices": ("kmeans", "gmm")})
@@ -380,6 +382,7 @@ class LearnSettings:
     miss_gap: float = field(default=0.5, metadata={"min": 0.0})
     margin: float = field(default=0.0, metadata={"min": 0.0, "max": 100.0})
     region: str = field(default="safe", metadata={"choices": ("safe", "all")})
+    folds: int = field(default=0, metadata={"min": 0, "max": 20})
     seed: int = field(default=0, metadata=SEED)
 
 

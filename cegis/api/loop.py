@@ -236,12 +236,14 @@ def learn(
     scenario: str | Path | None = None,
     include_safe: bool = False,
     region: str | None = None,
+    folds: int | None = None,
     notes: Callable[[str], None] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> ErrorModel:
     """The perception error model learned from the counterexample traces of falsification run
     folders (`cegis model fit`): the scenario from the runs' config unless `scenario` is
-    given, the learner from its `learn` line (`region` "safe" or "all" overrides it), the safe
+    given, the learner from its `learn` line (`region` "safe" or "all" and `folds`, the
+    held-out coverage's cross-validation, override it), the safe
     samples too with `include_safe` (simulated again). With `out`, writes the model file; its
     `to_json()` is that file's record. `notes` gets each remark about the runs."""
     from cegis.runtime.learning.learn import fit_model
@@ -261,6 +263,8 @@ def learn(
     settings = loaded.learn
     if region:
         settings = dataclasses.replace(settings, region=region)
+    if folds is not None:
+        settings = dataclasses.replace(settings, folds=folds)
     model = fit_model(loaded, traces, settings, [str(r.folder) for r in read], labels)
     provenance = dict(model.provenance)
     provenance["data"] = {**provenance["data"], "include_safe": bool(include_safe)}

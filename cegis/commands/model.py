@@ -41,6 +41,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="samples used: up to each trace's first exit from phi_M's safe set, or all "
         "(default: the scenario's learn setting)",
     )
+    fit.add_argument(
+        "--folds",
+        type=int,
+        help="also measure held-out coverage, FOLDS-fold over whole traces (default: the "
+        "scenario's learn setting; 0: not measured)",
+    )
     show = sub.add_parser("show", help="print a model's clusters and miss regions in words")
     show.add_argument("model", metavar="MODEL.json")
     show.add_argument(
@@ -71,6 +77,7 @@ def _fit(args: argparse.Namespace) -> int:
         scenario=args.scenario,
         include_safe=args.include_safe,
         region=args.region,
+        folds=args.folds,
         notes=lambda note: print(note, file=sys.stderr),
         progress=_progress("replaying safe samples") if args.include_safe else None,
     )

@@ -45,8 +45,9 @@ def describe(model: ErrorModel) -> str:
     lines = [
         f"error model of {scenario.get('name', '?')} ({scenario.get('path', '?')}), "
         f"{data.get('traces', '?')} traces from {len(p.get('runs', []))} run(s); "
-        f"{learner.get('method', '?')}, seed {p.get('seed', '?')}, region "
-        f"{learner.get('region', '?')}, margin {learner.get('margin', '?')}"
+        f"{learner.get('method', '?')}, domain {learner.get('domain', 'box')}, seed "
+        f"{p.get('seed', '?')}, region {learner.get('region', '?')}, margin "
+        f"{learner.get('margin', '?')}"
     ]
     fits = p.get("fit", {})
     for name, output in model.outputs.items():
@@ -84,4 +85,11 @@ def describe(model: ErrorModel) -> str:
                 "no detection (inf) possible"
             )
         lines.append("  elsewhere: error 0 (the nominal model)")
+        held = p.get("held_out", {}).get(name)
+        if held:
+            share = held["inside"] / held["total"] if held["total"] else float("nan")
+            lines.append(
+                f"  held-out coverage: {held['inside']} of {held['total']} samples ({share:.0%}) "
+                f"inside the model learned without their trace ({held['folds']}-fold over traces)"
+            )
     return "\n".join(lines)

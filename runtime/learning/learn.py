@@ -31,6 +31,7 @@ import numpy as np
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.learning.bands import fit_band, fit_domain, loo_box, within
+from cegis.runtime.learning.coverage import held_out
 from cegis.runtime.learning.data import PointSet, modelled, point_sets
 from cegis.runtime.scenario import LearnSettings, Scenario
 from cegis.runtime.settings import check_fields
@@ -88,7 +89,22 @@ class ErrorLearner:
         self.fits_: dict[str, OutputFit] = {}
         for output, data in self.points_.items():
             outputs[output], self.fits_[output] = self._fit_output(data)
-        self.model_ = ErrorModel(outputs, self._provenance(scenario, traces, runs))
+        provenance = self._provenance(scenario, traces, runs)
+        if self.settings.folds > 1:
+            params = {**self.get_params(), "folds": 0}
+            found = held_out(
+                lambda part: ErrorLearner(**params).fit(scenario, part),
+                scenario,
+                traces,
+                self.settings.folds,
+                self.settings.region,
+                self.settings.seed,
+            )
+            provenance["held_out"] = {
+                name: {"inside": inside, "total": total, "folds": self.settings.folds}
+                for name, (inside, total) in found.items()
+            }
+        self.model_ = ErrorModel(outputs, provenance)
         return self.model_
 
     def _fit_output(self, data: PointSet) -> tuple[OutputModel, OutputFit]:
