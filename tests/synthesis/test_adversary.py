@@ -109,3 +109,33 @@ def test_without_a_model_perception_is_exact():
         problem, np.tile([-1.0, 0.2], (16, 1)), closed_loop.arrays(scenarios), NUMPY
     )
     np.testing.assert_array_equal(signals["x_hat"], signals["x"])
+
+
+@pytest.mark.parametrize("perception", ["episode", "step"])
+def test_a_model_over_features_is_played_at_the_features(tmp_path, perception):
+    # E(2 * x): the one cluster holds where the feature 2x lies in [0.4, 2], i.e. x >= 0.2;
+    # below it perception is exact. The same check in numpy and in torch.
+    import torch
+
+    scenario = with_settings(toy(tmp_path, {"x + E(x)": "x + E(2 * x)"}), perception=perception)
+    cluster = Cluster(Box((0.4,), (2.0,)), Linear((0.0,), 0.1), Linear((0.0,), 0.3))
+    model = ErrorModel({"x_hat": OutputModel("x_hat", ("2 * x",), (cluster,))})
+    problem = compile_problem(scenario, model, scenario.synthesize)
+    rng = np.random.default_rng(5)
+    scenarios = random(problem, 200, rng)
+    rows = np.tile((-1.0, 0.0), (len(scenarios), 1))
+    arrays = closed_loop.arrays(scenarios)
+    with np.errstate(all="ignore"):
+        signals, _ = closed_loop.closed_loop(problem, rows, arrays, NUMPY)
+    x, error = signals["x"], signals["x_hat"] - signals["x"]
+    inside = 2 * x >= 0.4
+    assert inside.any() and (~inside).any()
+    assert (error[~inside] == 0).all()
+    assert ((error[inside] >= 0.1 - 1e-12) & (error[inside] <= 0.3 + 1e-12)).all()
+    tensors = closed_loop.tensors(scenarios)
+    from cegis.runtime.expr import torch_backend
+
+    torch_signals, _ = closed_loop.closed_loop(
+        problem, torch.from_numpy(rows), tensors, torch_backend()
+    )
+    assert torch_signals["x_hat"].numpy() == pytest.approx(signals["x_hat"])
