@@ -44,9 +44,10 @@ def signals(n: int, seed: int) -> dict[str, np.ndarray]:
 
 def ours(text: str, n: int, seed: int, repeats: int = 5) -> tuple[float, np.ndarray]:
     """Median CPU time of cegis' numpy monitor (parsing excluded) and its result."""
-    from cegis.runtime.mtl.monitor import as_formula, robustness
+    from cegis.lang import parse_formula
+    from cegis.runtime.mtl.monitor import robustness
 
-    formula = as_formula(text)
+    formula = parse_formula(text)
     data = signals(n, seed)
     times, rho = [], None
     for _ in range(repeats):

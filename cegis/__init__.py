@@ -27,10 +27,13 @@ def load(path: Any) -> Any:
 def robustness(
     formula: str | Formula, signals: Mapping[str, np.ndarray], dt: float = 1.0
 ) -> np.ndarray:
-    """The robustness signal of `formula` over `signals` sampled every `dt` seconds.
-
-    See cegis.runtime.mtl.monitor.robustness.
+    """The robustness signal of `formula` over `signals` sampled every `dt` seconds; a string
+    is parsed in the .mtl expression syntax. See cegis.runtime.mtl.monitor.robustness.
     """
     from cegis.runtime.mtl.monitor import robustness as monitor
 
+    if isinstance(formula, str):
+        from cegis.lang import parse_formula
+
+        formula = parse_formula(formula)
     return monitor(formula, signals, dt)

@@ -32,7 +32,7 @@ from cegis.runtime.mtl.formula import (
     Since,
     Until,
 )
-from cegis.runtime.mtl.monitor import as_formula, robustness_table
+from cegis.runtime.mtl.monitor import robustness_table
 from cegis.runtime.mtl.samples import check_dt, interval_samples
 
 
@@ -58,10 +58,9 @@ class Explanation:
 
 
 def explain(
-    formula: str | Formula, signals: Mapping[str, np.ndarray], dt: float = 1.0, at: int = 0
+    formula: Formula, signals: Mapping[str, np.ndarray], dt: float = 1.0, at: int = 0
 ) -> Explanation:
     """Explain the robustness of `formula` at sample `at` (default t = 0)."""
-    formula = as_formula(formula)
     dt = check_dt(dt)
     table = robustness_table(formula, signals, dt)
     n = len(table[formula])

@@ -21,15 +21,6 @@ from cegis.runtime.trace import Trace
 _ALGEBRA = NumpyAlgebra()
 
 
-def as_formula(formula: str | Formula) -> Formula:
-    """A Formula object; a string is parsed in the .mtl expression syntax."""
-    if isinstance(formula, str):
-        from cegis.lang import parse_formula
-
-        return parse_formula(formula)
-    return formula
-
-
 def needed_signals(formula: Formula, available: Iterable[str]) -> list[str]:
     """The signal names `formula` reads, sorted; named constants (pi, inf) count only if bound."""
     available = set(available)
@@ -74,10 +65,9 @@ def trace_length(env: Mapping[str, np.ndarray], signals: Mapping[str, object]) -
 
 
 def robustness_table(
-    formula: str | Formula, signals: Mapping[str, object], dt: float = 1.0
+    formula: Formula, signals: Mapping[str, object], dt: float = 1.0
 ) -> dict[Formula, np.ndarray]:
     """The robustness signal of every subformula (for explanations); see `robustness`."""
-    formula = as_formula(formula)
     dt = check_dt(dt)
     env = prepare_signals(formula, signals)
     n = trace_length(env, signals)
@@ -85,16 +75,14 @@ def robustness_table(
         return robustness_signals(formula, env, dt, _ALGEBRA, (n,))
 
 
-def robustness(
-    formula: str | Formula, signals: Mapping[str, np.ndarray], dt: float = 1.0
-) -> np.ndarray:
+def robustness(formula: Formula, signals: Mapping[str, np.ndarray], dt: float = 1.0) -> np.ndarray:
     """The robustness of `formula` at every sample of `signals` (index 0 is t = 0).
 
     `signals` maps names to 1-D arrays of equal length sampled every `dt` seconds; time bounds
     (seconds) become samples [ceil(a/dt), floor(b/dt)]. Positive means satisfied, negative
-    violated. Missing signals, NaN values and ragged lengths raise CegisError.
+    violated. Missing signals, NaN values and ragged lengths raise CegisError. (Formula text is
+    parsed at the public edge: `cegis.robustness`, the commands.)
     """
-    formula = as_formula(formula)
     return np.array(robustness_table(formula, signals, dt)[formula])
 
 

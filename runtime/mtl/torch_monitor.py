@@ -27,7 +27,7 @@ import torch
 from cegis.diagnostics import CegisError
 from cegis.runtime.expr import torch_backend
 from cegis.runtime.mtl.formula import Formula, Predicate
-from cegis.runtime.mtl.monitor import as_formula, needed_signals
+from cegis.runtime.mtl.monitor import needed_signals
 from cegis.runtime.mtl.samples import check_dt
 from cegis.runtime.mtl.semantics import Algebra, robustness_signals, undefined
 
@@ -188,7 +188,7 @@ class SmoothAlgebra(TorchAlgebra):
 
 
 def robustness(
-    formula: str | Formula,
+    formula: Formula,
     signals: Mapping[str, Any],
     dt: float = 1.0,
     temperature: float | None = None,
@@ -199,7 +199,6 @@ def robustness(
     to float64). Exact when `temperature` is None (equal to cegis.runtime.mtl.monitor), smooth
     otherwise. Differentiable with respect to the signals.
     """
-    formula = as_formula(formula)
     dt = check_dt(dt)
     env = _prepare(formula, signals)
     shaped = env or {k: torch.as_tensor(v) for k, v in signals.items()}

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from mtl_strategies import SETTINGS, formulas, reference_robustness, traces
 
+import cegis
 from cegis.diagnostics import CegisError
 from cegis.runtime.expr import Name, Num
 from cegis.runtime.mtl.formula import (
@@ -147,10 +148,10 @@ def test_evaluate_specs_reads_every_trace_table():
 
 def test_formula_text_is_parsed_in_the_mtl_syntax():
     x = {"x": np.array([1.0, 2.0, -1.0, 3.0])}
-    text = robustness("always[0, 0.2 s] (x >= 0)", x, dt=0.1)
+    text = cegis.robustness("always[0, 0.2 s] (x >= 0)", x, dt=0.1)
     assert text.tolist() == robustness(Always(P, Interval(0, 0.2)), x, dt=0.1).tolist()
     with pytest.raises(CegisError, match="never closed"):
-        robustness("always[0, 2](x >= ", x)
+        cegis.robustness("always[0, 2](x >= ", x)
 
 
 @pytest.mark.parametrize(
