@@ -31,13 +31,15 @@ def main() -> int:
     parser.add_argument("--method", choices=("gmm", "kmeans"))
     args = parser.parse_args()
 
+    from cegis.lang import load
     from cegis.runtime.learning.data import point_sets
     from cegis.runtime.learning.learn import fit_model
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
     folder = Path(args.run) if args.run else _campaign()
     run = read_run(folder)
-    scenario, _ = run_scenario([run])
+    path, _ = run_scenario([run])
+    scenario = load(path)
     traces, _ = run_traces(scenario, [run])
     traces = traces[: args.traces]
     if len(traces) < args.traces:

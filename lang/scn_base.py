@@ -30,7 +30,8 @@ from cegis.lang.units import TIME, UnitError, parse_unit
 from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
 from cegis.runtime.mtl.formula import Spec, signals
-from cegis.runtime.registry import Registry, WorldInfo, registry
+from cegis.runtime.plugin import WorldInfo
+from cegis.runtime.registry import Registry, registry
 
 # (imported path as written, span of the path) -> checked module, or None when unreadable
 ImportLoader = Callable[[str, Span], MtlModule | None]

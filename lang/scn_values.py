@@ -16,7 +16,7 @@ import numpy as np
 
 from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
-from cegis.runtime.registry import Quantity
+from cegis.runtime.plugin import Quantity
 
 GRID_POINTS = 4096  # at most this many parameter combinations per checked value
 MOST_PER_RANGE = 9

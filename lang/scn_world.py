@@ -21,7 +21,7 @@ from cegis.lang.scn_values import first_refusal
 from cegis.lang.units import DIMENSIONLESS
 from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
-from cegis.runtime.registry import Quantity, placement_words
+from cegis.runtime.plugin import Quantity, placement_words
 
 DISTRIBUTIONS = ("Range", "Options", "Normal", "TruncatedNormal")
 

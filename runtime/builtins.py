@@ -6,7 +6,7 @@ Resource-sized values have upper limits: lanes (markings and traffic grow with t
 camera images (render time and memory grow with their area).
 """
 
-from cegis.runtime.registry import AgentKindInfo, PerceptionInfo, Plugin, Quantity, WorldInfo
+from cegis.runtime.plugin import AgentKindInfo, PerceptionInfo, Plugin, Quantity, WorldInfo
 
 _POSE = (
     Quantity(

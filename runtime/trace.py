@@ -8,8 +8,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cegis.runtime.scenario import Value
-
 
 @dataclass
 class PerceptionTrace:
@@ -40,7 +38,7 @@ class Trace:
     observables: dict[str, np.ndarray] = field(default_factory=dict)
     perception: dict[str, PerceptionTrace] = field(default_factory=dict)
     controls: dict[str, np.ndarray] = field(default_factory=dict)
-    params: dict[str, Value] = field(default_factory=dict)
+    params: dict[str, float | str] = field(default_factory=dict)  # a scenario's Value per name
     controller: dict[str, float] = field(default_factory=dict)
 
     @property

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     options = CheckOptions(first_seed, cap, execution, args.resume)
     table = _Table(scenario)
     result = check(scenario, out, options, table)
-    report = write_report(out)
+    report = write_report(out, scenario)
     print(
         f"{result['status']} ({result['reason']}) after {len(result['iterations'])} "
         f"iterations, {result['simulations']} simulations, "

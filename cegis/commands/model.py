@@ -63,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
+    from cegis.lang import load
     from cegis.runtime.learning.describe import describe
     from cegis.runtime.learning.learn import fit_model
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
@@ -72,7 +73,8 @@ def _fit(args: argparse.Namespace) -> int:
     if not out.parent.is_dir():
         raise CegisError(f"--out {out}: no folder {out.parent}")
     runs = [read_run(folder) for folder in args.runs]
-    scenario, notes = run_scenario(runs, args.scenario)
+    path, notes = run_scenario(runs, args.scenario)
+    scenario = load(path)
     for note in notes:
         print(note, file=sys.stderr)
     progress = _progress("replaying safe samples") if args.include_safe else None
@@ -91,6 +93,7 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
+    from cegis.lang import load as load_scenario
     from cegis.runtime.learning.coverage import coverage
     from cegis.runtime.learning.describe import describe
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
@@ -102,7 +105,8 @@ def _show(args: argparse.Namespace) -> int:
     covered = None
     if args.against:
         run = read_run(args.against)
-        scenario, notes = run_scenario([run])
+        path, notes = run_scenario([run])
+        scenario = load_scenario(path)
         for note in notes:
             print(note, file=sys.stderr)
         progress = _progress("replaying safe samples") if args.include_safe else None

@@ -16,17 +16,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.lang import load
+    from cegis.runtime.loop.rundir import read_result
     from cegis.runtime.report.html import write_report
 
     root = Path(args.run)
     if not root.is_dir():
         raise CegisError(f"{root}: no such run folder")
-    scenario = None
     if args.scenario:
         if not Path(args.scenario).is_file():
             raise CegisError(f"{args.scenario}: no such scenario file")
-        from cegis.lang import load
-
-        scenario = load(args.scenario)
-    print(f"wrote {write_report(root, scenario)}")
+        source = Path(args.scenario)
+    else:
+        source = Path(read_result(root)["scenario"])
+        if not source.is_file():
+            raise CegisError(f"{source}: the run's scenario file is gone (pass --scenario)")
+    print(f"wrote {write_report(root, load(source))}")
     return 0

@@ -19,7 +19,8 @@ from cegis.lang.analysis import Analysis, Symbol
 from cegis.lang.lsp.positions import LineIndex, contains
 
 if TYPE_CHECKING:
-    from cegis.runtime.registry import Quantity, Registry
+    from cegis.runtime.plugin import Quantity
+    from cegis.runtime.registry import Registry
 
 Locate = Callable[[Span], types.Location | None]
 

@@ -68,15 +68,12 @@ def digest(path: str | Path) -> str | None:
     return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
 
 
-def run_scenario(
-    runs: Sequence[Run], override: str | Path | None = None
-) -> tuple[Scenario, list[str]]:
-    """The scenario of the runs (all must name the same file) or `override`, and notes for the
-    user (a scenario file changed since a run)."""
-    from cegis.lang import load
-
+def run_scenario(runs: Sequence[Run], override: str | Path | None = None) -> tuple[Path, list[str]]:
+    """The scenario file of the runs (all must name the same file) or `override`, and notes for
+    the user (a scenario file changed since a run). The caller loads it (runtime never reads
+    .scn text)."""
     if override is not None:
-        return load(override), []
+        return Path(override), []
     if not runs:
         raise CegisError("no run folder given")
     paths = {r.scenario_path for r in runs}
@@ -93,7 +90,7 @@ def run_scenario(
         for r in runs
         if r.problem.get("sha256") != now
     ]
-    return load(path), notes
+    return path, notes
 
 
 def run_traces(

@@ -34,6 +34,14 @@ def read_json(path: Path) -> Any | None:
         raise CegisError(f"{path}: not a cegis run file ({error})") from None
 
 
+def read_result(root: Path) -> dict[str, Any]:
+    """DIR/result.json of a finished check run; a CegisError when there is none."""
+    result = read_json(root / RESULT)
+    if result is None:
+        raise CegisError(f"{root}: no {RESULT} (not a finished cegis check run)")
+    return result
+
+
 class RunDir:
     """Paths and the resume rule of one check run."""
 

@@ -9,11 +9,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.learning.describe import describe
 from cegis.runtime.loop.classify import CLASSES
-from cegis.runtime.loop.rundir import RESULT, model_regions, read_json
+from cegis.runtime.loop.rundir import model_regions, read_json, read_result
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.surrogate.error_model import load
@@ -42,13 +41,11 @@ pre { font-size: 0.8em; background: #f7f7f7; padding: 0.5em; overflow-x: auto; }
 """
 
 
-def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
-    """Render DIR/report.html (and its PNGs in DIR/plots) from the run folder."""
+def write_report(root: str | Path, scenario: Scenario) -> Path:
+    """Render DIR/report.html (and its PNGs in DIR/plots) from the run folder and the scenario
+    it ran (the caller loads it: the one the run recorded, or the user's --scenario)."""
     root = Path(root)
-    result = read_json(root / RESULT)
-    if result is None:
-        raise CegisError(f"{root}: no {RESULT} (not a finished cegis check run)")
-    scenario = scenario or _scenario(result)
+    result = read_result(root)
     plots = root / PLOTS
     plots.mkdir(exist_ok=True)
     iterations = result["iterations"]
@@ -70,15 +67,6 @@ def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
     path = root / REPORT
     path.write_text(page, encoding="utf-8")
     return path
-
-
-def _scenario(result: dict[str, Any]) -> Scenario:
-    from cegis.lang import load as load_scenario
-
-    source = Path(result["scenario"])
-    if not source.is_file():
-        raise CegisError(f"{source}: the run's scenario file is gone (pass --scenario)")
-    return load_scenario(source)
 
 
 def _worst_traces(root: Path, k: int) -> list[Trace]:

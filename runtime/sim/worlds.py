@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.builtins import BLOCKADE, CAR, CONE_BLOCKADE, FOLLOWER, STRAIGHT_ROAD
-from cegis.runtime.registry import AgentKindInfo, Quantity, WorldInfo, placement_words
+from cegis.runtime.plugin import AgentKindInfo, Quantity, WorldInfo, placement_words
 from cegis.runtime.scenario import Value
 from cegis.runtime.sim import props
 from cegis.runtime.sim.camera import CameraSpec, Frame, render

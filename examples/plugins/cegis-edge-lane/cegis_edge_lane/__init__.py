@@ -7,7 +7,7 @@ Installing this package (pip install examples/plugins/cegis-edge-lane) adds the 
 """
 
 from cegis.runtime.builtins import CAMERA_OPTIONS
-from cegis.runtime.registry import PerceptionInfo, Plugin, Quantity
+from cegis.runtime.plugin import PerceptionInfo, Plugin, Quantity
 
 # The one declaration of the option: lint checks scenarios against it, the detector reads it.
 LOOK_AHEAD = Quantity(
