@@ -55,11 +55,11 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = _load(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
-    settings = scenario.falsify
-    config = CampaignConfig(
-        sampler=args.sampler or settings.sampler,
-        budget=settings.budget if args.budget is None else args.budget,
-        seed=settings.seed if args.seed is None else args.seed,
+    config = CampaignConfig.of(
+        scenario.falsify,
+        sampler=args.sampler or None,
+        budget=args.budget,
+        seed=args.seed,
         batch=args.batch,
         timeout=args.timeout,
     )

@@ -26,8 +26,8 @@ from cegis.runtime.falsify.problem import Outcome, Problem, run_sample
 from cegis.runtime.falsify.samplers import sampler_class
 from cegis.runtime.falsify.search import PerSpecSearch
 from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.scenario import Value
-from cegis.runtime.settings import SEED, check_fields
+from cegis.runtime.scenario import FalsifySettings, Value
+from cegis.runtime.settings import check_fields
 
 _POLL = 0.2  # s between checks for finished or overdue samples
 MAX_TIMEOUT = 7 * 24 * 3600.0  # s: the alarm timer of a worker takes no more
@@ -35,13 +35,12 @@ _FLAGS = {"budget": "--budget", "seed": "--seed", "batch": "the batch size"}
 
 
 @dataclass(frozen=True)
-class CampaignConfig:
-    """What defines a campaign's results (stored; a resume must match all of it but `timeout`
-    and `retries`, which only decide how failures are handled)."""
+class CampaignConfig(FalsifySettings):
+    """What defines a campaign's results: a scenario's `falsify` line (sampler, budget, seed,
+    declared once in FalsifySettings with their defaults) and how the campaign runs (stored; a
+    resume must match all of it but `timeout` and `retries`, which only decide how failures
+    are handled)."""
 
-    sampler: str = "random"
-    budget: int = field(default=100, metadata={"min": 1})
-    seed: int = field(default=0, metadata=SEED)
     batch: int = field(default=8, metadata={"min": 1})
     timeout: float | None = 300.0  # s per episode attempt; None for no limit
     retries: int = field(default=1, metadata={"min": 0})
@@ -55,6 +54,13 @@ class CampaignConfig:
                 f"--timeout must be a positive number of seconds, at most {MAX_TIMEOUT:g} "
                 f"(a week), not {self.timeout}"
             )
+
+    @classmethod
+    def of(cls, settings: FalsifySettings, **given: Any) -> CampaignConfig:
+        """The campaign of a scenario's `falsify` line; each of `given` that is not None
+        replaces the line's value or the default (a command's --sampler, --budget, --seed)."""
+        fields = {**asdict(settings), **{k: v for k, v in given.items() if v is not None}}
+        return cls(**fields)
 
     def identity(self, problem: Problem) -> dict[str, Any]:
         record = asdict(self)

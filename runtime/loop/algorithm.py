@@ -185,12 +185,8 @@ class _Iteration:
 
     def falsification(self, controller: Mapping[str, float], record: dict[str, Any]) -> list:
         """A full campaign against p; returns the counterexamples (sample, trace) pairs."""
-        settings = self.scenario.falsify
-        config = CampaignConfig(
-            sampler=settings.sampler,
-            budget=settings.budget,
-            seed=derived_seed(self.options.seed, self.k, "falsify"),
-        )
+        seed = derived_seed(self.options.seed, self.k, "falsify")
+        config = CampaignConfig.of(self.scenario.falsify, seed=seed)
         out = self.folder / "falsify"
         resume = (out / "store.sqlite").exists()
         self.tell("falsification", self.k, record)

@@ -11,6 +11,7 @@ from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import DaskEngine, LocalEngine, open_engine
 from cegis.runtime.falsify.problems import ChasingCarsProblem
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.scenario import FalsifySettings
 
 
 def rows(samples):
@@ -84,6 +85,17 @@ def test_engine_choices_are_checked():
         open_engine("ray")
     with pytest.raises(CegisError, match="at least 1"):
         CampaignConfig(budget=0)
+
+
+def test_a_campaign_is_the_scenario_falsify_line_plus_how_it_runs():
+    line = FalsifySettings(sampler="sobol", budget=5, seed=3)
+    config = CampaignConfig.of(line, seed=None, budget=7, batch=2)
+    assert (config.sampler, config.budget, config.seed, config.batch) == ("sobol", 7, 3, 2)
+    assert (config.timeout, config.retries) == (300.0, 1)
+    default = CampaignConfig()  # the defaults of a scenario without a falsify line
+    assert (default.sampler, default.budget, default.seed) == ("bayesian", 200, 0)
+    with pytest.raises(CegisError, match="--seed must be at least 0, not -1"):
+        CampaignConfig.of(line, seed=-1)
 
 
 def test_dask_workers_with_several_threads_are_refused():
