@@ -205,6 +205,10 @@ class ControllerParam:
         """`value` (SI) in the declared unit."""
         return value / self.scale
 
+    def from_unit(self, value: float) -> float:
+        """`value` in the declared unit, in SI."""
+        return value * self.scale
+
     def show(self, value: float) -> str:
         text = f"{self.in_unit(value):g}"
         return f"{text} {self.unit}" if self.unit else text

@@ -13,11 +13,13 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cegis.commands.values import add_execution_arguments, seed
 from cegis.diagnostics import CegisError
-from cegis.runtime.loop.rundir import model_regions
+
+if TYPE_CHECKING:
+    from cegis.runtime.loop.record import IterationRecord
 
 EXIT = {"success": 0, "failure": 1, "inconclusive": 3}
 
@@ -77,13 +79,13 @@ class _Table:
         self.scenario = scenario
         self.header = False
 
-    def __call__(self, phase: str, k: int, record: dict[str, Any]) -> None:
+    def __call__(self, phase: str, k: int, record: IterationRecord | None) -> None:
         if phase in ("synthesis", "falsification", "learning"):
             print(f"iteration {k}: {phase}", file=sys.stderr, flush=True)
-        elif phase == "done":
+        elif phase == "done" and record is not None:
             self._row(record)
 
-    def _row(self, record: dict[str, Any]) -> None:
+    def _row(self, record: IterationRecord) -> None:
         if not self.header:
             print(
                 f"{'iter':>4}  {'controller':<28} {'sims':>5} {'cex new/total':>13} "
@@ -91,14 +93,14 @@ class _Table:
             )
             self.header = True
         template = self.scenario.controller
-        shown = ", ".join(f"{p.name}={record['controller'][p.name]:.4g}" for p in template.params)
-        falsified = record.get("falsification", {})
-        found = record.get("counterexamples")
+        shown = ", ".join(f"{p.name}={record.controller[p.name]:.4g}" for p in template.params)
+        falsified = record.falsification or {}
+        found = record.counterexamples
         counted = f"{found['new']}/{found['total']}" if found else "-"
-        classes = record.get("classification")
-        clusters = model_regions(record)
+        classes = record.classification
+        clusters = record.regions()
         print(
-            f"{record['iteration']:>4}  {shown:<28} {falsified.get('simulations', '-'):>5} "
+            f"{record.iteration:>4}  {shown:<28} {falsified.get('simulations', '-'):>5} "
             f"{counted:>13} {clusters:>8}  "
             f"{'/'.join(str(v) for v in classes.values()) if classes else '-':<9} "
             f"{_verdict(record)}",
@@ -106,11 +108,10 @@ class _Table:
         )
 
 
-def _verdict(record: dict[str, Any]) -> str:
-    synthesis = record["synthesis"]
-    if synthesis["status"] != "success":
-        return f"synthesis failed ({synthesis.get('reason')})"
-    falsified = record.get("falsification", {})
+def _verdict(record: IterationRecord) -> str:
+    if not record.synthesized:
+        return f"synthesis failed ({record.synthesis.get('reason')})"
+    falsified = record.falsification or {}
     if not falsified.get("counterexamples"):
         return "no counterexample" if not falsified.get("errors") else "simulation errors"
-    return "falsified" + ("" if record.get("changed", True) else ", model unchanged")
+    return "falsified" + ("" if record.changed is not False else ", model unchanged")

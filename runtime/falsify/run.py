@@ -16,7 +16,7 @@ from cegis.runtime.falsify.campaign import Campaign, CampaignConfig, CampaignRes
 from cegis.runtime.falsify.executors import default_workers, open_engine
 from cegis.runtime.falsify.problems import ScenarioProblem
 from cegis.runtime.falsify.progress import progress_for
-from cegis.runtime.falsify.store import Store
+from cegis.runtime.falsify.store import STORE, Store
 from cegis.runtime.scenario import Scenario
 
 UNITS_NOTE = "parameter and controller values are in the units declared in the scenario"
@@ -56,7 +56,7 @@ def falsify(
     returns the result and the falsification.json record."""
     out = Path(out)
     problem = ScenarioProblem(scenario, dict(controller), execution.camera_size)
-    path = out / "store.sqlite"
+    path = out / STORE
     new = [folder for folder in (out, *out.parents) if not folder.exists()]
     fresh = not path.exists()
     try:
@@ -146,7 +146,7 @@ def summarize(
             }
             for s in result.counterexamples
         ],
-        "store": "store.sqlite",
+        "store": STORE,
         "table": "samples.csv",
         "elapsed_s": round(result.elapsed, 3),
     }

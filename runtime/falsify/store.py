@@ -66,6 +66,9 @@ class Sample:
         return [s for s, r in self.robustness.items() if r < 0]
 
 
+STORE = "store.sqlite"  # its file name in a campaign's run folder
+
+
 class Store:
     """A campaign's SQLite store."""
 

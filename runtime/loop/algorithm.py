@@ -34,8 +34,9 @@ from cegis.runtime.falsify.store import Store
 from cegis.runtime.learning.coverage import coverage
 from cegis.runtime.learning.data import exact_model
 from cegis.runtime.learning.learn import fit_model
-from cegis.runtime.loop.classify import classify, count
-from cegis.runtime.loop.rundir import RESULT, RunDir, read_json
+from cegis.runtime.loop.classify import OUTSIDE_MODEL, classify, count
+from cegis.runtime.loop.record import IterationRecord
+from cegis.runtime.loop.rundir import RunDir, read_json
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import run_episode
 from cegis.runtime.surrogate.error_model import ErrorModel, load
@@ -43,8 +44,8 @@ from cegis.runtime.synthesis.progress import SynthesisProgress
 from cegis.runtime.synthesis.search import synthesize
 from cegis.runtime.trace import Trace
 
-#: Where the loop's phases report: (phase, iteration, record so far).
-Listener = Callable[[str, int, dict[str, Any]], None]
+#: Where the loop's phases report: (phase, iteration, record so far; None before synthesis).
+Listener = Callable[[str, int, IterationRecord | None], None]
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ def check(
 
 def _stored_any(run: RunDir) -> bool:
     """Whether the run's first campaign has stored a sample."""
-    path = run.iteration(1) / "falsify" / "store.sqlite"
+    path = run.store(1)
     if not path.is_file():
         return False
     with Store(path) as store:
@@ -113,13 +114,13 @@ def _algorithm_1(
     controller = scenario.controller.initial()
     model = exact_model(scenario)
     pool: list[Trace] = []
-    iterations: list[dict[str, Any]] = []
+    iterations: list[IterationRecord] = []
     status, reason = "failure", "max_iterations"
     for k in range(1, options.max_iterations + 1):
         step = _Iteration(scenario, run, k, options, tell)
         record = step.synthesis(model, controller)
         iterations.append(record)
-        if record["synthesis"]["status"] != "success":
+        if not record.synthesized:
             status, reason = "failure", "synthesis_infeasible"
             step.finish(record)
             break
@@ -135,9 +136,9 @@ def _algorithm_1(
         if not changed:
             status, reason = "failure", "model_unchanged"
             break
-    result = _result(scenario, options, status, reason, controller, iterations, run)
+    result = _result(scenario, options, status, reason, controller, iterations)
     result["time_s"] = round(time.perf_counter() - started, 3)
-    write_json(run.root / RESULT, result)
+    write_json(run.result, result)
     return result
 
 
@@ -148,20 +149,19 @@ class _Iteration:
         self, scenario: Scenario, run: RunDir, k: int, options: CheckOptions, tell: Listener
     ) -> None:
         self.scenario = scenario
-        self.folder = run.iteration(k)
-        self.root = run.root
+        self.run = run
         self.k = k
         self.options = options
         self.tell = tell
         self.controller: dict[str, float] = {}
         self.samples: list = []
 
-    def synthesis(self, model: ErrorModel, current: Mapping[str, float]) -> dict[str, Any]:
+    def synthesis(self, model: ErrorModel, current: Mapping[str, float]) -> IterationRecord:
         """Synthesize p against `model` (or reuse this iteration's stored synthesis)."""
-        path = self.folder / "synthesis.json"
+        path = self.run.synthesis(self.k)
         record = read_json(path)
         if record is None:
-            self.tell("synthesis", self.k, {})
+            self.tell("synthesis", self.k, None)
             seed = derived_seed(self.options.seed, self.k, "synthesize")
             progress = SynthesisProgress(self.scenario.synthesize.iterations)
             try:
@@ -173,27 +173,29 @@ class _Iteration:
             write_json(path, result.to_json(self.scenario))
             record = read_json(path)
         template = self.scenario.controller
-        self.controller = {p.name: record["controller"][p.name] * p.scale for p in template.params}
-        summary = {
-            "iteration": self.k,
-            "controller": dict(record["controller"]),
-            "synthesis": record,
-            "times": {"synthesis_s": record.get("time_s")},
+        self.controller = {
+            p.name: p.from_unit(record["controller"][p.name]) for p in template.params
         }
+        summary = IterationRecord(
+            iteration=self.k,
+            controller=dict(record["controller"]),
+            synthesis=record,
+            times={"synthesis_s": record.get("time_s")},
+        )
         self.tell("synthesized", self.k, summary)
         return summary
 
-    def falsification(self, controller: Mapping[str, float], record: dict[str, Any]) -> list:
+    def falsification(self, controller: Mapping[str, float], record: IterationRecord) -> list:
         """A full campaign against p; returns the counterexamples (sample, trace) pairs."""
         seed = derived_seed(self.options.seed, self.k, "falsify")
         config = CampaignConfig.of(self.scenario.falsify, seed=seed)
-        out = self.folder / "falsify"
-        resume = (out / "store.sqlite").exists()
+        out = self.run.campaign(self.k)
+        resume = self.run.store(self.k).exists()
         self.tell("falsification", self.k, record)
         result, summary = falsify(
             self.scenario, controller, out, config, self.options.execution, resume
         )
-        record["falsification"] = {
+        record.falsification = {
             key: summary[key]
             for key in (
                 "sampler",
@@ -208,16 +210,16 @@ class _Iteration:
                 "elapsed_s",
             )
         }
-        record["times"]["falsification_s"] = summary["elapsed_s"]
+        record.times["falsification_s"] = summary["elapsed_s"]
         self.samples = result.samples
-        with Store(out / "store.sqlite") as store:
+        with Store(self.run.store(self.k)) as store:
             traces = {i: store.trace(i) for i in (s.index for s in result.counterexamples)}
         return [(sample, traces[sample.index]) for sample in result.counterexamples]
 
     def keep_worst_trace(self, controller: Mapping[str, float]) -> None:
         """A campaign without counterexamples stores no trace: simulate its lowest-robustness
         sample again (episodes are deterministic) so the report can show how close it came."""
-        path = self.folder / "worst_trace.json"
+        path = self.run.worst_trace(self.k)
         ran = [s for s in self.samples if s.status == "ok" and s.robustness]
         if path.is_file() or not ran:
             return
@@ -225,9 +227,10 @@ class _Iteration:
         trace = run_episode(self.scenario, worst.params, dict(controller))
         write_json(path, trace.to_json())
 
-    def verdict(self, record: dict[str, Any]) -> tuple[str, str]:
+    def verdict(self, record: IterationRecord) -> tuple[str, str]:
         """No counterexample: success, unless some simulations failed (no verdict on those)."""
-        if record["falsification"]["errors"]:
+        assert record.falsification is not None
+        if record.falsification["errors"]:
             return "inconclusive", "simulation_errors"
         return "success", "no_counterexample"
 
@@ -237,11 +240,12 @@ class _Iteration:
         pool: list[Trace],
         found: list,
         controller: Mapping[str, float],
-        record: dict[str, Any],
+        record: IterationRecord,
     ) -> tuple[ErrorModel, bool]:
         """Classify the new counterexamples against the model synthesis assumed, add them to
-        Xi*, learn the model from all of Xi*; `changed` is whether any new perception sample
-        lay outside the previous model (if none did, learning cannot change the outcome)."""
+        Xi*, learn the model from all of Xi*; `changed` is whether any new counterexample left
+        the previous model (class outside_model: if none did, learning cannot change the
+        outcome)."""
         self.tell("learning", self.k, record)
         started = time.perf_counter()
         settings = self.scenario.learn
@@ -252,32 +256,32 @@ class _Iteration:
             for sample, trace in found
         ]
         held_out = coverage(model, self.scenario, traces, region=region)
-        changed = any(inside < total for inside, total in held_out.values())
+        changed = OUTSIDE_MODEL in classes
         pool.extend(traces)
-        path = self.folder / "model.json"
+        path = self.run.model(self.k)
         if not path.is_file():
             learn = replace(settings, seed=derived_seed(self.options.seed, self.k, "learn"))
-            runs = [str(self.root / f"iter-{i:02d}" / "falsify") for i in range(1, self.k + 1)]
+            runs = [str(self.run.campaign(i)) for i in range(1, self.k + 1)]
             fit_model(self.scenario, pool, learn, runs).save(path)
         learned = load(path)
-        record["counterexamples"] = {"new": len(traces), "total": len(pool)}
-        record["classification"] = count(classes)
-        record["held_out_coverage"] = {
+        record.counterexamples = {"new": len(traces), "total": len(pool)}
+        record.classification = count(classes)
+        record.held_out_coverage = {
             name: {"inside": inside, "total": total} for name, (inside, total) in held_out.items()
         }
-        record["changed"] = changed
-        record["model"] = {
-            "path": str(path.relative_to(self.root)),
+        record.changed = changed
+        record.model = {
+            "path": self.run.relative(path),
             "outputs": {
                 name: {"clusters": len(m.clusters), "miss_regions": len(m.miss_regions)}
                 for name, m in learned.outputs.items()
             },
         }
-        record["times"]["learning_s"] = round(time.perf_counter() - started, 3)
+        record.times["learning_s"] = round(time.perf_counter() - started, 3)
         return learned, changed
 
-    def finish(self, record: dict[str, Any]) -> None:
-        write_json(self.folder / "iteration.json", record)
+    def finish(self, record: IterationRecord) -> None:
+        write_json(self.run.summary(self.k), record.to_json())
         self.tell("done", self.k, record)
 
 
@@ -287,11 +291,11 @@ def _result(
     status: str,
     reason: str,
     controller: Mapping[str, float],
-    iterations: list[dict[str, Any]],
-    run: RunDir,
+    iterations: list[IterationRecord],
 ) -> dict[str, Any]:
     template = scenario.controller
-    last_model = next((it["model"]["path"] for it in reversed(iterations) if "model" in it), None)
+    last_model = next((it.model["path"] for it in reversed(iterations) if it.model), None)
+    ran = [it.falsification for it in iterations if it.falsification]
     return {
         "format": "cegis-check",
         "version": 1,
@@ -302,13 +306,11 @@ def _result(
         "max_iterations": options.max_iterations,
         "status": status,
         "reason": reason,
-        "controller": {p.name: controller[p.name] / p.scale for p in template.params},
+        "controller": {p.name: p.in_unit(controller[p.name]) for p in template.params},
         "controller_units": {p.name: p.unit for p in template.params},
-        "iterations": iterations,
-        "simulations": sum(it.get("falsification", {}).get("simulations", 0) for it in iterations),
-        "counterexamples": sum(
-            it.get("falsification", {}).get("counterexamples", 0) for it in iterations
-        ),
+        "iterations": [it.to_json() for it in iterations],
+        "simulations": sum(f["simulations"] for f in ran),
+        "counterexamples": sum(f["counterexamples"] for f in ran),
         "model": last_model,
         "settings": {
             "falsify": asdict(scenario.falsify),

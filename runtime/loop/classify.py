@@ -27,7 +27,8 @@ from cegis.runtime.surrogate.error_model import ErrorModel
 from cegis.runtime.surrogate.rollout import replay
 from cegis.runtime.trace import Trace
 
-CLASSES = ("outside_model", "spec_not_modelled", "synthesis_missed", "dynamics_mismatch")
+OUTSIDE_MODEL = "outside_model"
+CLASSES = (OUTSIDE_MODEL, "spec_not_modelled", "synthesis_missed", "dynamics_mismatch")
 
 
 def classify(
@@ -41,7 +42,7 @@ def classify(
     """The class of one counterexample (`violated`: the phi_S specs it violates)."""
     inside = coverage(model, scenario, [trace], region=region)
     if any(n_in < total for n_in, total in inside.values()):
-        return "outside_model"
+        return OUTSIDE_MODEL
     modelled = {spec.name for spec in scenario.surrogate.specs}
     if not modelled & set(violated):
         return "spec_not_modelled"

@@ -3,9 +3,13 @@
     DIR/check.json            what defines the run (a resume must match it)
     DIR/iter-01/synthesis.json  the synthesizer's record for iteration 1
     DIR/iter-01/falsify/      the campaign's run folder (store.sqlite, samples.csv, ...)
+    DIR/iter-01/worst_trace.json  a campaign without counterexamples: its lowest-robustness trace
     DIR/iter-01/model.json    the perception model learned from every counterexample so far
     DIR/iter-01/iteration.json  the iteration's summary, written last: the iteration is done
     DIR/result.json           the verdict, written when the loop ends
+    DIR/report.html, DIR/plots/  the report (named in cegis.runtime.report.html)
+
+The loop and the report reach these files through RunDir.
 
 Every file is written whole or not at all (a temporary file renamed into place), so a run killed
 at any moment resumes from the last file that exists.
@@ -19,6 +23,7 @@ from typing import Any
 
 from cegis.diagnostics import CegisError
 from cegis.files import write_json
+from cegis.runtime.falsify.store import STORE
 
 CONFIG = "check.json"
 RESULT = "result.json"
@@ -48,8 +53,36 @@ class RunDir:
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
 
+    @property
+    def result(self) -> Path:
+        return self.root / RESULT
+
     def iteration(self, k: int) -> Path:
         return self.root / f"iter-{k:02d}"
+
+    def synthesis(self, k: int) -> Path:
+        return self.iteration(k) / "synthesis.json"
+
+    def campaign(self, k: int) -> Path:
+        """The run folder of iteration k's falsification campaign."""
+        return self.iteration(k) / "falsify"
+
+    def store(self, k: int) -> Path:
+        return self.campaign(k) / STORE
+
+    def worst_trace(self, k: int) -> Path:
+        return self.iteration(k) / "worst_trace.json"
+
+    def model(self, k: int) -> Path:
+        return self.iteration(k) / "model.json"
+
+    def summary(self, k: int) -> Path:
+        """iteration.json: written last, so its presence says iteration k is done."""
+        return self.iteration(k) / "iteration.json"
+
+    def relative(self, path: Path) -> str:
+        """`path` as the records name it: relative to the run folder."""
+        return str(path.relative_to(self.root))
 
     def prepare(self, config: dict[str, Any], resume: bool) -> None:
         """Record `config` in a new run folder, or check it against the stored one on resume."""
@@ -73,11 +106,3 @@ class RunDir:
             raise CegisError(
                 f"{self.root}: cannot resume, the stored run differs in {', '.join(keys)}"
             )
-
-
-def model_regions(record: dict[str, Any]) -> int | str:
-    """Clusters and miss regions of an iteration record's learned model ("-" without one)."""
-    model = record.get("model")
-    if not model:
-        return "-"
-    return sum(o["clusters"] + o["miss_regions"] for o in model["outputs"].values())

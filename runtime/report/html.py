@@ -12,7 +12,8 @@ from typing import Any
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.learning.describe import describe
 from cegis.runtime.loop.classify import CLASSES
-from cegis.runtime.loop.rundir import model_regions, read_json, read_result
+from cegis.runtime.loop.record import IterationRecord
+from cegis.runtime.loop.rundir import RunDir, read_json, read_result
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.surrogate.error_model import load
@@ -44,39 +45,38 @@ pre { font-size: 0.8em; background: #f7f7f7; padding: 0.5em; overflow-x: auto; }
 def write_report(root: str | Path, scenario: Scenario) -> Path:
     """Render DIR/report.html (and its PNGs in DIR/plots) from the run folder and the scenario
     it ran (the caller loads it: the one the run recorded, or the user's --scenario)."""
-    root = Path(root)
-    result = read_result(root)
-    plots = root / PLOTS
+    run = RunDir(root)
+    result = read_result(run.root)
+    plots = run.root / PLOTS
     plots.mkdir(exist_ok=True)
-    iterations = result["iterations"]
+    iterations = [IterationRecord.from_json(it) for it in result["iterations"]]
     images: list[tuple[str, Path]] = [
         ("Falsification per iteration", plot_progress(iterations, plots / "progress.png"))
     ]
-    ran = [it for it in iterations if "falsification" in it]
+    ran = [it for it in iterations if it.falsification]
     if ran:
         first, last = ran[0], ran[-1]
         for label, it in (("first", first), ("last", last)):
-            traces = _worst_traces(root, it["iteration"])
+            traces = _worst_traces(run, it.iteration)
             if traces:
                 title = f"Worst traces of the {label} controller ({_controller(it)})"
                 images.append((title, plot_traces(scenario, traces, title, plots / f"{label}.png")))
             if first is last:
                 break
-    model_images = _model_images(root, scenario, iterations, plots)
-    page = _page(root, result, scenario, images, model_images)
-    path = root / REPORT
+    model_images = _model_images(run, scenario, iterations, plots)
+    page = _page(run, result, iterations, images, model_images)
+    path = run.root / REPORT
     path.write_text(page, encoding="utf-8")
     return path
 
 
-def _worst_traces(root: Path, k: int) -> list[Trace]:
+def _worst_traces(run: RunDir, k: int) -> list[Trace]:
     """Up to WORST_TRACES counterexamples of iteration k, lowest robustness first, or the
     stored worst trace of a campaign that found none."""
-    folder = root / f"iter-{k:02d}"
-    worst = read_json(folder / "worst_trace.json")
+    worst = read_json(run.worst_trace(k))
     if worst is not None:
         return [Trace.from_json(worst)]
-    store_path = folder / "falsify" / "store.sqlite"
+    store_path = run.store(k)
     if not store_path.is_file():
         return []
     with Store(store_path) as store:
@@ -87,28 +87,28 @@ def _worst_traces(root: Path, k: int) -> list[Trace]:
 
 
 def _model_images(
-    root: Path, scenario: Scenario, iterations: list[dict[str, Any]], plots: Path
+    run: RunDir, scenario: Scenario, iterations: list[IterationRecord], plots: Path
 ) -> list[tuple[int, list[Path]]]:
     from cegis.runtime.learning.plots import plot_model
 
     out = []
     pool: list[Trace] = []  # Xi*: the counterexamples up to each iteration
     for it in iterations:
-        store_path = root / f"iter-{it['iteration']:02d}" / "falsify" / "store.sqlite"
+        store_path = run.store(it.iteration)
         if store_path.is_file():
             with Store(store_path) as store:
                 pool += store.counterexamples()
-        if "model" not in it:
+        if not it.model:
             continue
-        model = load(root / it["model"]["path"])
-        folder = plots / f"model-{it['iteration']:02d}"
+        model = load(run.root / it.model["path"])
+        folder = plots / f"model-{it.iteration:02d}"
         folder.mkdir(exist_ok=True)
-        out.append((it["iteration"], plot_model(model, scenario, folder, list(pool))))
+        out.append((it.iteration, plot_model(model, scenario, folder, list(pool))))
     return out
 
 
-def _controller(it: dict[str, Any]) -> str:
-    return ", ".join(f"{k} = {v:.4g}" for k, v in it["controller"].items())
+def _controller(it: IterationRecord) -> str:
+    return ", ".join(f"{k} = {v:.4g}" for k, v in it.controller.items())
 
 
 def _embed(path: Path) -> str:
@@ -125,9 +125,9 @@ def _number(value: Any) -> str:
 
 
 def _page(
-    root: Path,
+    run: RunDir,
     result: dict[str, Any],
-    scenario: Scenario,
+    iterations: list[IterationRecord],
     images: list[tuple[str, Path]],
     model_images: list[tuple[int, list[Path]]],
 ) -> str:
@@ -143,7 +143,7 @@ def _page(
         f"<title>cegis check: {e(result['name'])}</title><style>{_STYLE}</style></head><body>",
         f"<h1>cegis check: {e(result['name'])}</h1>",
         f'<p class="{e(result["status"])}"><b>{e(result["status"])}</b> '
-        f"({e(result['reason'])}) after {len(result['iterations'])} iterations, "
+        f"({e(result['reason'])}) after {len(iterations)} iterations, "
         f"{result['simulations']} simulations, {result['counterexamples']} counterexamples.</p>",
         f"<p>{'Final' if result['status'] == 'success' else 'Last'} controller: "
         f"<code>{e(final)}</code></p>",
@@ -151,7 +151,7 @@ def _page(
         f"{e(result['scenario_sha256'][:16])}...), seed {result['seed']}, at most "
         f"{result['max_iterations']} iterations.</p>",
         "<h2>Iterations</h2>",
-        _iteration_table(result["iterations"]),
+        _iteration_table(iterations),
         _class_legend(),
     ]
     for title, path in images:
@@ -160,13 +160,13 @@ def _page(
         parts.append(f"<h2>Learned perception model after iteration {k}</h2>")
         parts += [_embed(p) for p in paths]
     parts.append("<h2>Details and insights</h2>")
-    for it in result["iterations"]:
-        parts.append(_details(it, root))
+    for it in iterations:
+        parts.append(_details(it, run))
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 
 
-def _iteration_table(iterations: list[dict[str, Any]]) -> str:
+def _iteration_table(iterations: list[IterationRecord]) -> str:
     head = (
         "<tr><th>iteration</th><th>controller</th><th>synthesis</th><th>worst-case "
         "robustness on M</th><th>simulations</th><th>counterexamples (new / total)</th>"
@@ -174,13 +174,13 @@ def _iteration_table(iterations: list[dict[str, Any]]) -> str:
     )
     rows = [head]
     for it in iterations:
-        synthesis = it["synthesis"]
-        falsified = it.get("falsification", {})
-        found = it.get("counterexamples")
-        clusters = model_regions(it)
-        classes = it.get("classification")
+        synthesis = it.synthesis
+        falsified = it.falsification or {}
+        found = it.counterexamples
+        clusters = it.regions()
+        classes = it.classification
         cells = [
-            str(it["iteration"]),
+            str(it.iteration),
             f"<code>{html.escape(_controller(it))}</code>",
             html.escape(str(synthesis.get("status"))),
             _number(_overall(synthesis)),
@@ -188,7 +188,7 @@ def _iteration_table(iterations: list[dict[str, Any]]) -> str:
             f"{found['new']} / {found['total']}" if found else "-",
             str(clusters),
             " / ".join(str(classes[c]) for c in CLASSES) if classes else "-",
-            _number(it.get("changed")),
+            _number(it.changed),
         ]
         rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     return "<table>" + "".join(rows) + "</table>"
@@ -207,15 +207,15 @@ def _class_legend() -> str:
     return f'{legend}<ul class="note">{items}</ul>'
 
 
-def _details(it: dict[str, Any], root: Path) -> str:
+def _details(it: IterationRecord, run: RunDir) -> str:
     e = html.escape
-    lines = [f"<h3>Iteration {it['iteration']}: <code>{e(_controller(it))}</code></h3><ul>"]
-    synthesis = it["synthesis"]
+    lines = [f"<h3>Iteration {it.iteration}: <code>{e(_controller(it))}</code></h3><ul>"]
+    synthesis = it.synthesis
     lines.append(
         f"<li>Synthesis: {e(str(synthesis.get('status')))} ({e(str(synthesis.get('reason')))}); "
         f"worst-case robustness on the surrogate {_number(_overall(synthesis))}.</li>"
     )
-    falsified = it.get("falsification")
+    falsified = it.falsification
     if falsified:
         rate = falsified["violation_rate"]
         lines.append(
@@ -226,7 +226,7 @@ def _details(it: dict[str, Any], root: Path) -> str:
         )
         for rule in falsified["rules"]:
             lines.append(f"<li>Counterexamples when <code>{e(rule)}</code></li>")
-    coverage = it.get("held_out_coverage")
+    coverage = it.held_out_coverage
     if coverage:
         shown = ", ".join(
             f"{e(name)}: {c['inside']} of {c['total']} inside" for name, c in coverage.items()
@@ -236,10 +236,10 @@ def _details(it: dict[str, Any], root: Path) -> str:
             f"played against: {shown}.</li>"
         )
     lines.append("</ul>")
-    if "model" in it:
-        relative = it["model"]["path"]
+    if it.model:
+        relative = it.model["path"]
         lines.append(
             f'<p class="note">The perception model learned from every counterexample so far '
-            f"(<code>{e(relative)}</code>):</p><pre>{e(describe(load(root / relative)))}</pre>"
+            f"(<code>{e(relative)}</code>):</p><pre>{e(describe(load(run.root / relative)))}</pre>"
         )
     return "\n".join(lines)

@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cegis.runtime.expr import Call, Name, Num, Unary  # noqa: E402
+from cegis.runtime.loop.record import IterationRecord  # noqa: E402
 from cegis.runtime.mtl.formula import Always, Predicate, Spec, children  # noqa: E402
 from cegis.runtime.scenario import Scenario  # noqa: E402
 from cegis.runtime.trace import Trace  # noqa: E402
@@ -125,12 +126,12 @@ def plot_traces(scenario: Scenario, traces: Sequence[Trace], title: str, path: P
     return path
 
 
-def plot_progress(iterations: Sequence[dict[str, Any]], path: Path) -> Path:
+def plot_progress(iterations: Sequence[IterationRecord], path: Path) -> Path:
     """Per iteration: the campaign's lowest robustness and its counterexamples."""
-    done = [it for it in iterations if "falsification" in it]
-    ks = [it["iteration"] for it in done]
-    rho = [it["falsification"]["min_robustness"] for it in done]
-    found = [it["falsification"]["counterexamples"] for it in done]
+    done = [(it.iteration, it.falsification) for it in iterations if it.falsification]
+    ks = [k for k, _ in done]
+    rho = [f["min_robustness"] for _, f in done]
+    found = [f["counterexamples"] for _, f in done]
     fig, left = plt.subplots(figsize=(6.5, 3.0))
     left.bar(ks, found, width=0.5, color="tab:orange", alpha=0.7, label="counterexamples")
     left.set_xlabel("iteration")
