@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 
 from cegis.runtime.falsify.store import Sample, Store
 from cegis.runtime.trace import PerceptionTrace, Trace
@@ -67,7 +68,7 @@ def test_non_finite_values_at_every_position_of_every_series_read_back(name, pos
     _same(trace, back)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60))
 @given(
     st.lists(
         st.tuples(

@@ -3,8 +3,9 @@
 import re
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 
 from cegis.lang import analyze, lint_paths
 from cegis.lang.syntax import one_line_end
@@ -16,13 +17,7 @@ EXAMPLES = {
     str(ROOT / "specs" / "lane.mtl"): (ROOT / "specs" / "lane.mtl").read_text(),
     str(ROOT / "specs" / "braking.mtl"): (ROOT / "specs" / "braking.mtl").read_text(),
 }
-FUZZ = settings(
-    max_examples=120,
-    deadline=None,
-    derandomize=True,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow],
-)
+FUZZ = settings(max_examples=examples(120))
 # Pieces of the languages are more likely than random characters to reach deep states.
 PIECES = st.sampled_from(
     ["(", ")", "[", "]", ",", "=", "'", "\n", "\n  ", "\n    ", " if ", " then ", " else ",
@@ -82,7 +77,7 @@ def test_random_bytes(file, data):
     check(data.decode("latin-1"), file)
 
 
-@settings(max_examples=40, deadline=None, derandomize=True, database=None)
+@settings(max_examples=examples(40))
 @given(st.sampled_from(sorted(EXAMPLES)), st.binary(min_size=1, max_size=200), st.integers(0, 400))
 def test_lint_of_bytes_on_disk(tmp_path_factory, file, data, at):
     original = EXAMPLES[file].encode()

@@ -5,8 +5,9 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from learning_helpers import BRAKING, LANE, point_traces
 
 from cegis.diagnostics import CegisError
@@ -41,7 +42,7 @@ learners = st.builds(
 )
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(40))
 @given(data_sets(), learners, st.integers(1, 7))
 def test_every_training_point_lies_in_the_learned_relation(data, learner, per_trace):
     X, e = data
@@ -56,7 +57,7 @@ def test_every_training_point_lies_in_the_learned_relation(data, learner, per_tr
         assert (cluster.low(corners) <= cluster.up(corners)).all()
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(15))
 @given(data_sets(), learners)
 def test_a_saved_model_answers_exactly_as_the_fitted_one(tmp_path_factory, data, learner):
     X, e = data

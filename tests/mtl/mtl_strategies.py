@@ -27,13 +27,8 @@ from cegis.runtime.mtl.formula import (
     Until,
 )
 
-# Deterministic runs (fixed examples, no example database written into the tree).
-SETTINGS = {
-    "deadline": None,
-    "derandomize": True,
-    "database": None,
-    "suppress_health_check": list(HealthCheck),
-}
+# The profile (tests/hypothesis_profiles.py) decides derandomization and the database.
+SETTINGS = {"suppress_health_check": list(HealthCheck)}
 
 FINITE = ("x", "y")  # finite signals: may be combined arithmetically
 INFINITE = "z"  # may hold +-inf: only compared with constants

@@ -5,6 +5,7 @@ import math
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from mtl_strategies import SETTINGS, formulas, traces
 
 from cegis.runtime.expr import Call, Name, Num
@@ -52,7 +53,7 @@ def test_value_from_the_end_of_the_trace_says_so():
     assert "last sample" in why.cause.note
 
 
-@settings(max_examples=100, **SETTINGS)
+@settings(max_examples=examples(100), **SETTINGS)
 @given(st.data())
 def test_cause_is_a_predicate_sample_with_exactly_that_value(data):
     formula = data.draw(formulas(4, 1.0))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from mtl_strategies import (
     SETTINGS,
     formulas,
@@ -34,14 +35,14 @@ def check_agreement(data) -> None:
     )
 
 
-@settings(max_examples=150, **SETTINGS)
+@settings(max_examples=examples(150), **SETTINGS)
 @given(st.data())
 def test_random_formulas_match_rtamt(data):
     check_agreement(data)
 
 
 @pytest.mark.slow
-@settings(max_examples=3000, **SETTINGS)
+@settings(max_examples=examples(3000), **SETTINGS)
 @given(st.data())
 def test_random_formulas_match_rtamt_many(data):
     check_agreement(data)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from mtl_strategies import SETTINGS, formulas, reference_robustness, traces
 
 import cegis
@@ -104,7 +105,7 @@ def test_unbounded_window_with_a_start_offset():
     assert robustness(g, X).tolist() == reference_robustness(g, X, 1.0).tolist()
 
 
-@settings(max_examples=80, **SETTINGS)
+@settings(max_examples=examples(80), **SETTINGS)
 @given(st.data())
 def test_matches_the_definitions_on_any_bounds(data):
     dt = data.draw(st.sampled_from((1.0, 0.1)))

@@ -8,6 +8,7 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from mtl_strategies import SETTINGS, formulas, plateau_signal
 
 from cegis.diagnostics import CegisError
@@ -51,7 +52,7 @@ def batches(draw, max_len: int = 16):
     return out
 
 
-@settings(max_examples=80, **SETTINGS)
+@settings(max_examples=examples(80), **SETTINGS)
 @given(st.data())
 def test_exact_mode_equals_numpy_per_trace(data):
     dt = data.draw(st.sampled_from((1.0, 0.1)))
@@ -64,7 +65,7 @@ def test_exact_mode_equals_numpy_per_trace(data):
         np.testing.assert_array_equal(ours[row], expected, err_msg=to_text(formula))
 
 
-@settings(max_examples=40, **SETTINGS)
+@settings(max_examples=examples(40), **SETTINGS)
 @given(st.data())
 def test_smooth_mode_tends_to_exact(data):
     formula = data.draw(formulas(3, 1.0))
