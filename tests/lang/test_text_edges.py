@@ -8,6 +8,8 @@ import pytest
 from cegis.diagnostics import CegisError
 from cegis.lang import analyze, load, parse_formula
 from cegis.lang.lsp.positions import LineIndex
+from cegis.runtime.expr import Name, Num
+from cegis.runtime.mtl.formula import Predicate
 
 ROOT = Path(__file__).resolve().parents[2]
 LANE = (ROOT / "scenarios" / "lane.scn").read_text()
@@ -48,7 +50,9 @@ def test_an_initial_value_in_another_dimension_is_a_unit_error():
 
 
 def test_a_unit_that_starts_with_1_after_a_number_is_one_quantity_but_21_over_m_is_a_division():
-    assert parse_formula("x <= 2 1/s", {"x": "1/s"}) is not None
+    two_per_second = Predicate(Name("x"), "<=", Num(2.0))
+    assert parse_formula("x <= 2 1/s", {"x": "1/s"}) == two_per_second
+    assert parse_formula("x <= 120 1/min", {"x": "1/s"}) == two_per_second
     with pytest.raises(CegisError, match="unknown name 's'"):
         parse_formula("x <= 21/s", {"x": "1/s"})  # 21 / s: the number 21 over a name s
 

@@ -9,13 +9,20 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
 
 from cegis.cli import main
+from cegis.lang import load
+from cegis.runtime.expr import Call, Name, Num
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.learning.data import exact_model
+from cegis.runtime.learning.learn import fit_model
+from cegis.runtime.loop.classify import CLASSES, classify
+from cegis.runtime.mtl.formula import Always, Predicate, Spec
 
 ROOT = Path(__file__).resolve().parents[2]
 WALL_CLOCK = {"time_s", "elapsed_s", "times", "synthesis_s", "falsification_s", "learning_s"}
@@ -78,33 +85,62 @@ def finished(scenario, tmp_path_factory):
 
 def test_a_run_follows_algorithm_1_and_records_every_step(finished):
     out, code, result = finished
-    assert result["status"] in ("success", "failure") and code == (result["status"] != "success")
-    assert result["reason"] in (
-        "no_counterexample",
-        "synthesis_infeasible",
-        "model_unchanged",
-        "max_iterations",
-    )
-    first = result["iterations"][0]
+    # Seed 3 on this small world: the first controller fails once, the second (after learning
+    # from that counterexample) four times, and the loop reaches its cap of 2 iterations.
+    assert (result["status"], result["reason"], code) == ("failure", "max_iterations", 1)
+    assert (result["simulations"], result["counterexamples"]) == (24, 5)
+    assert len(result["iterations"]) == 2
+    first, second = result["iterations"]
     assert first["synthesis"]["status"] == "success"  # h*_M: the initial controller holds
     assert first["controller"] == pytest.approx({"p1": -0.5, "p2": -0.8})
     assert first["falsification"]["simulations"] == 12
-    found = first["falsification"]["counterexamples"]
-    assert found > 0, "the initial controller fails on this seed's 12 samples"
-    assert sum(first["classification"].values()) == first["counterexamples"]["new"] == found
-    assert first["changed"] and first["model"]["outputs"]["d_hat"]["clusters"] >= 1
+    assert first["counterexamples"] == {"new": 1, "total": 1}
+    assert second["counterexamples"] == {"new": 4, "total": 5}
+    # Each campaign's counterexamples left the model synthesis played against (class a).
+    assert first["classification"] == {**dict.fromkeys(CLASSES, 0), "outside_model": 1}
+    assert second["classification"] == {**dict.fromkeys(CLASSES, 0), "outside_model": 4}
+    assert first["changed"] is True and second["changed"] is True
+    assert first["model"]["outputs"]["d_hat"]["clusters"] >= 1
     assert (out / first["model"]["path"]).is_file()
-    assert len(result["iterations"]) == 2 or result["reason"] == "model_unchanged"
-    second = result["iterations"][1]
     assert second["synthesis"]["objective"]["reference"] == pytest.approx(first["controller"])
     for k, it in enumerate(result["iterations"], 1):
         assert it["iteration"] == k and (out / f"iter-{k:02d}" / "iteration.json").is_file()
-    seeds = [it["falsification"]["seed"] for it in result["iterations"] if "falsification" in it]
+        stored = json.loads((out / f"iter-{k:02d}" / "iteration.json").read_text())
+        assert stored == it
+    seeds = [it["falsification"]["seed"] for it in result["iterations"]]
     assert len(set(seeds)) == len(seeds)  # every campaign its own derived seed
     assert result["simulations"] == sum(
-        it.get("falsification", {}).get("simulations", 0) for it in result["iterations"]
+        it["falsification"]["simulations"] for it in result["iterations"]
     )
     assert result["scenario_sha256"] and result["seed"] == 3
+
+
+def test_classify_applies_its_rules_in_order(finished):
+    out, _, result = finished
+    scenario = load(result["scenario"])
+    template = scenario.controller
+    first = result["iterations"][0]
+    controller = {p.name: p.from_unit(first["controller"][p.name]) for p in template.params}
+    with Store(out / "iter-01" / "falsify" / "store.sqlite") as store:
+        (sample,) = [s for s in store.samples() if s.violated]
+        trace = store.trace(sample.index)
+    assert sample.violated_specs == ["bounded", "settles"]
+    region = "all"  # every perception sample counts, whatever phi_M's safe set
+    learned = fit_model(scenario, [trace], replace(scenario.learn, region=region))  # holds it
+
+    def judged(violated, model, on=scenario):
+        return classify(on, trace, violated, model, controller, region)
+
+    # (a) against h*_M (no error at all) the camera's error leaves the model,
+    assert judged(sample.violated_specs, exact_model(scenario)) == "outside_model"
+    # (d) inside the learned model, but violating no spec phi_M requires,
+    assert judged([], learned) == "spec_not_modelled"
+    # (b) its replay on the surrogate, with its own perception errors, violates phi_M,
+    assert judged(sample.violated_specs, learned) == "synthesis_missed"
+    # (c) a phi_M the replay satisfies (|d| <= 100 m): the surrogate disagrees with PyBullet.
+    loose = Spec("loose", Always(Predicate(Call("abs", (Name("d"),)), "<=", Num(100.0))))
+    relaxed = replace(scenario, surrogate=replace(scenario.surrogate, specs=(loose,)))
+    assert judged(["loose"], learned, relaxed) == "dynamics_mismatch"
 
 
 class _Page(HTMLParser):

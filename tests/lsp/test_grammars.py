@@ -90,12 +90,24 @@ def test_manifest_names_existing_grammars_and_configuration():
     assert not (VSCODE / "node_modules").exists() and not (VSCODE / "package-lock.json").exists()
 
 
+# What users write: the shipped scenarios and specs and the language reference's examples.
+WRITTEN = {
+    "source.cegis.scn": [*ROOT.glob("scenarios/*.scn"), *ROOT.glob("examples/**/*.scn")],
+    "source.cegis.mtl": list(ROOT.glob("specs/*.mtl")),
+}
+
+
 @pytest.mark.parametrize("scope", sorted(GRAMMARS))
-def test_every_regex_compiles(scope):
+def test_every_rule_compiles_and_colours_something_users_write(scope):
+    lines = (ROOT / "docs" / "language.md").read_text(encoding="utf-8").splitlines()
+    for path in WRITTEN[scope]:
+        lines += path.read_text(encoding="utf-8").splitlines()
     for rule in flatten(GRAMMARS[scope]["patterns"], GRAMMARS[scope]):
         for key in ("match", "begin", "end"):
             if key in rule:
                 re.compile(rule[key])
+        start = re.compile(rule.get("match") or rule["begin"])
+        assert any(start.search(line) for line in lines), f"{rule.get('name')} matches nothing"
 
 
 def test_mtl_case_study_is_coloured():

@@ -1,8 +1,6 @@
 """Every built-in registry entry's factory loads and builds (the registry cannot drift from the
 code it names)."""
 
-import math
-
 import pytest
 
 from cegis.diagnostics import CegisError
@@ -17,6 +15,10 @@ AGENTS = {
     "Blockade": AgentSetup("blockade", "Blockade", {"car_hue": 0.5}, ("ahead", "ego", 30.0)),
     "Follower": AgentSetup("follower", "Follower", {"speed": 5.0}, ("behind", "ego", 10.0)),
 }
+
+# How far each module's estimate may lie from its truth on the default world (m, rad, m/s):
+# the camera modules measure, the others read the simulator.
+TOLERANCE = {"lane_camera": 0.05, "compass": 1e-9, "speedometer": 1e-9, "cone_detector": 1.5}
 
 
 @pytest.mark.parametrize("info", BUILTINS.worlds, ids=lambda info: info.name)
@@ -45,8 +47,10 @@ def test_every_perception_module_builds_and_estimates(info):
     world = world_class(cid, {}, [AGENTS[kind] for kind in world_info.agent_kinds])
     frame = world.render(module.camera) if module.camera is not None else None
     module.reset()
-    value = module.estimate(Sensors(frame, world.observables()))
-    assert isinstance(value, float) and not math.isnan(value)
+    observables = world.observables()
+    value = module.estimate(Sensors(frame, observables))
+    truth = observables[info.estimates if "." in info.estimates else f"ego.{info.estimates}"]
+    assert isinstance(value, float) and abs(value - truth) <= TOLERANCE[info.name]
 
 
 def test_unknown_module_options_are_rejected():

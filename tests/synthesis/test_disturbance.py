@@ -19,7 +19,9 @@ def test_a_disturbance_beyond_the_control_authority_is_reported_unsatisfiable(tm
     assert result.status == "failure"
     assert "unsatisfiable under `disturbance worst`" in result.reason
     assert "x' [-3, 3]" in result.reason
-    assert result.worst_case.disturbance is not None
+    # The worst case pushes with the whole box, the same way at every step.
+    (push,) = result.worst_case.disturbance.values()
+    assert push["min"] == push["max"] == push["mean"] and abs(push["min"]) == 3.0
 
 
 def test_a_small_worst_case_disturbance_is_survivable():

@@ -92,7 +92,9 @@ def test_replaying_a_surrogate_trace_reproduces_it():
         again.perception["x_hat"].values, trace.perception["x_hat"].values
     )
     np.testing.assert_array_equal(again.controls["steer"], trace.controls["steer"])
-    assert set(evaluate_specs(scenario.surrogate.specs, again)) == {"stays", "settles"}
+    replayed = evaluate_specs(scenario.surrogate.specs, again)
+    assert replayed == evaluate_specs(scenario.surrogate.specs, trace)
+    assert replayed == pytest.approx({"stays": 0.5, "settles": 0.1697}, abs=1e-4)
 
 
 def test_replay_adds_the_recorded_errors_to_the_surrogates_own_state():
@@ -139,4 +141,6 @@ def test_replay_of_a_simulator_episode_keeps_its_perception_errors():
     )
     np.testing.assert_array_equal(out.perception["theta_hat"].values, out.signals["theta"])
     assert out.signals["d"][0] == trace.signals["d"][0] and out.length == trace.length
-    assert set(evaluate_specs(LANE.surrogate.specs, out)) == {"bounded", "settles"}
+    # phi_M on the replay: close to the simulator's own robustness (0.718, 0.015) but its own.
+    replayed = evaluate_specs(LANE.surrogate.specs, out)
+    assert replayed == pytest.approx({"bounded": 0.7399, "settles": 0.0343}, abs=1e-3)
