@@ -130,12 +130,14 @@ def test_cli_campaign_killed_with_sigkill_resumes_to_the_uninterrupted_result(sc
         os.killpg(child.pid, signal.SIGKILL)
         child.wait()
     assert 4 <= len(_stored(killed / "store.sqlite")) < 12
-    assert main(["falsify", str(scenario), "--out", str(killed), "--resume", *args]) in (0, 1)
+    resumed = main(["falsify", str(scenario), "--out", str(killed), "--resume", *args])
     fresh = tmp_path / "fresh"
-    assert main(["falsify", str(scenario), "--out", str(fresh), *args]) in (0, 1)
+    uninterrupted = main(["falsify", str(scenario), "--out", str(fresh), *args])
     assert _stored(killed / "store.sqlite") == _stored(fresh / "store.sqlite")
     summary = json.loads((killed / "falsification.json").read_text())
     reference = json.loads((fresh / "falsification.json").read_text())
+    # Exit 1: the campaign found counterexamples (p1=-2, p2=-1 leaves the lane), 0: none.
+    assert resumed == uninterrupted == (1 if reference["counterexamples"] else 0)
     for key in ("simulations", "counterexamples", "min_robustness", "counterexample_samples"):
         assert summary[key] == reference[key]
 
@@ -166,8 +168,10 @@ def test_a_failed_start_is_one_line_exit_2_and_leaves_no_run_folder(
 def test_after_a_failed_start_the_same_folder_takes_the_campaign(scenario, tmp_path, capsys):
     out = tmp_path / "run"
     assert falsify(scenario, out, "--executor", "dask", "--scheduler", "bogus") == 2
-    assert falsify(scenario, out, "--budget", "2") in (0, 1)
-    assert json.loads((out / "falsification.json").read_text())["simulations"] == 2
+    code = falsify(scenario, out, "--budget", "2")
+    summary = json.loads((out / "falsification.json").read_text())
+    assert summary["simulations"] == 2
+    assert code == (1 if summary["counterexamples"] else 0)
 
 
 def test_an_out_folder_that_is_a_file_is_exit_2(scenario, tmp_path, capsys):

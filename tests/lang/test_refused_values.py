@@ -10,7 +10,12 @@ import pytest
 from cegis.lang import analyze
 from cegis.runtime.builtins import BUILTINS
 from cegis.runtime.falsify.samplers import SAMPLERS, register_sampler
-from cegis.runtime.scenario import BUILTIN_SAMPLERS, FalsifySettings, SynthesizeSettings
+from cegis.runtime.scenario import (
+    BUILTIN_SAMPLERS,
+    FalsifySettings,
+    LearnSettings,
+    SynthesizeSettings,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -182,6 +187,29 @@ def test_a_sampler_registered_in_the_program_is_a_choice_and_names_must_parse():
 
 
 def test_every_setting_field_carries_its_declaration():
-    for cls in (FalsifySettings, SynthesizeSettings):
+    for cls in (FalsifySettings, SynthesizeSettings, LearnSettings):
         for f in dataclasses.fields(cls):
             assert f.metadata, f"{cls.__name__}.{f.name} declares nothing lint could check"
+
+
+def _limits():
+    """(field, side, limit, whole) of every numeric limit of the `learn` line. A seed's max,
+    2^63 - 1, is left out: .scn numbers are read as floats, which cannot hold it."""
+    for f in dataclasses.fields(LearnSettings):
+        for side in ("min", "max"):
+            if side in f.metadata and float(f.metadata[side]) == f.metadata[side]:
+                yield f.name, side, f.metadata[side], f.type == "int"
+
+
+@pytest.mark.parametrize(("name", "side", "limit", "whole"), list(_limits()))
+def test_a_learn_setting_takes_its_declared_limit_and_refuses_beyond_it(name, side, limit, whole):
+    step = 1 if whole else 0.5
+    beyond = limit - step if side == "min" else limit + step
+    shipped = next(line for line in LANE.splitlines() if line.startswith("learn "))
+    for value, codes in ((limit, []), (beyond, ["E406"])):
+        text = LANE.replace(shipped, f"learn {name} {value}")
+        found = [d for d in analyze(text, "/w/s.scn").diagnostics if d.is_error]
+        assert [d.code for d in found] == codes, (name, value, [d.message for d in found])
+        if codes:
+            bound = "at least" if side == "min" else "at most"
+            assert f"must be {bound} {limit:g}" in found[0].message

@@ -121,7 +121,7 @@ def test_fit_model_reads_the_scenarios_learn_settings_and_records_provenance():
     assert p["scenario"]["name"] == "lane_keeping" and len(p["scenario"]["sha256"]) == 64
     assert p["runs"] == ["runs/a"] and p["seed"] == 4 and p["learner"]["method"] == "gmm"
     assert p["units"]["d"] == "m" and p["data"]["points"] == {"d_hat": 200}
-    assert isinstance(ErrorModel.from_json(model.to_json()), ErrorModel)
+    assert ErrorModel.from_json(model.to_json()) == model  # the JSON keeps every value
     same = fit_model(LANE, point_traces(X, e), LearnSettings(region="all", seed=4), ["runs/a"])
     assert same == model  # deterministic from the seed
 

@@ -2,7 +2,6 @@
 
 import hashlib
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -158,7 +157,7 @@ def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
         "--out",
         str(run),
     ]
-    assert main(args) in (0, 1)
+    assert main(args) == 1  # counterexamples found
     with Store(run / "store.sqlite") as store:
         samples = store.samples()
     violated = sum(s.violated for s in samples)
@@ -179,5 +178,5 @@ def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
         main(["model", "show", str(only), "--against", str(run), "--include-safe", "--json"]) == 0
     )
     coverage = json.loads(capsys.readouterr().out)["coverage"]["d_hat"]
-    assert coverage["total"] == 6 * 21 and coverage["inside"] >= violated * 21
-    assert not math.isnan(coverage["inside"])
+    # The counterexamples' points lie inside by construction; of the safe traces' all but one.
+    assert coverage == {"inside": 6 * 21 - 1, "total": 6 * 21, "run": str(run)}

@@ -54,8 +54,9 @@ def test_an_installed_plugin_runs_in_a_scenario(plugin_path, tmp_path):
         env=env,
         timeout=300,
     )
-    assert run.returncode in (0, 1), run.stderr
     record = json.loads(run.stdout)
+    # Exit 0: every spec holds over the half-second episode.
+    assert run.returncode == 0 and min(record["robustness"].values()) >= 0, run.stderr
     d_hat = record["perception"]["d_hat"]
     assert d_hat["truth"] == "d"
     # The plugin's detector really measures the offset: 0.3 m at the start, within 0.15 m.
