@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{result['name']}: {result['status']} ({result['reason']})")
     print(f"{'controller':<42} {'campaign':<8} {'sims':>5} {'cex':>4} {'95% CP interval':>18}")
     for label, declared in controllers.items():
-        si = {p.name: declared[p.name] * p.scale for p in template.params}
+        si = {p.name: p.from_unit(declared[p.name]) for p in template.params}
         shown = ", ".join(f"{k}={v:.4g}" for k, v in declared.items())
         for sampler, budget in (("random", args.random), ("corners", args.corners)):
             config = CampaignConfig(sampler=sampler, budget=budget, seed=SEEDS[sampler])

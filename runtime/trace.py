@@ -9,6 +9,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+def numeric(params: Mapping[str, float | str]) -> dict[str, float]:
+    """The numeric values of an episode's parameters (an `Options` name is not a number):
+    what expressions over the parameters can read."""
+    return {k: float(v) for k, v in params.items() if not isinstance(v, str)}
+
+
+def perception_error(values: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+    """A perception output's error against its nominal value, y - nominal, with +inf (nothing
+    detected) kept as +inf."""
+    with np.errstate(invalid="ignore"):
+        return np.where(values == math.inf, math.inf, values - nominal)
+
+
 @dataclass
 class PerceptionTrace:
     """One perception output over an episode: the estimates and the truth they estimate.

@@ -73,7 +73,7 @@ def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, floa
         if not _is_number(raw):
             raise CegisError(f"--controller: {name}={raw!r} is not a number")
         param = known[name]
-        values[name] = param.check(float(raw) * param.scale)
+        values[name] = param.check(param.from_unit(float(raw)))
     return values
 
 

@@ -8,6 +8,7 @@ import time
 from typing import IO, Any
 
 from cegis.runtime.falsify.store import Sample
+from cegis.runtime.progress import TerminalBar
 
 
 class _Tally:
@@ -62,20 +63,8 @@ class RichProgress:
     """A live bar: samples done, counterexamples, best robustness, simulations per second."""
 
     def __init__(self, total: int) -> None:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
         self.tally = _Tally(total)
-        self._progress = Progress(
-            TextColumn("falsify"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[status]}"),
-            console=Console(stderr=True),
-            transient=False,
-        )
-        self._task = self._progress.add_task("falsify", total=total, status="")
-        self._progress.start()
+        self._bar = TerminalBar("falsify", total)
 
     def __call__(self, sample: Sample, fresh: bool = True) -> None:
         self.tally.add(sample, fresh)
@@ -83,10 +72,10 @@ class RichProgress:
         status = f"{t.counterexamples} cex  best {t.best:.4g}  {t.rate():.2f} sims/s" + (
             f"  {t.errors} errors" if t.errors else ""
         )
-        self._progress.update(self._task, completed=t.done, status=status)
+        self._bar.update(t.done, status)
 
     def close(self) -> None:
-        self._progress.stop()
+        self._bar.close()
 
 
 def progress_for(total: int, stream: Any = None) -> PlainProgress | RichProgress:

@@ -24,7 +24,7 @@ from cegis.runtime.sim.camera import CameraSpec, Frame
 from cegis.runtime.sim.perception.base import PerceptionModule, Sensors
 from cegis.runtime.sim.world import AgentSetup, World
 from cegis.runtime.surrogate.rollout import apply_law, check_controls, control_names
-from cegis.runtime.trace import PerceptionTrace, Trace
+from cegis.runtime.trace import PerceptionTrace, Trace, numeric
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ class Episode:
     def _trace(self, observed, estimates, controls, gains) -> Trace:
         scenario = self.scenario
         table = {name: np.asarray(values, dtype=float) for name, values in observed.items()}
-        env = {**table, **{k: v for k, v in self.params.items() if not isinstance(v, str)}}
+        env = {**table, **numeric(self.params)}
         n = len(next(iter(table.values())))
         signals: dict[str, np.ndarray] = {}
         with np.errstate(all="ignore"):

@@ -27,7 +27,7 @@ from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 from cegis.runtime.surrogate.rollout import integrate
 from cegis.runtime.surrogate.safe_set import counted, safe_set
-from cegis.runtime.trace import Trace
+from cegis.runtime.trace import Trace, numeric
 
 
 @dataclass(frozen=True)
@@ -132,9 +132,7 @@ def _transitions(scenario: Scenario, traces: list[Trace], invariants: tuple[Form
             after[s].append(trace.signals[s][1 : n + 1])
         values = {**trace.controls, **{k: p.values for k, p in trace.perception.items()}}
         values.update({k: np.full(n + 1, v) for k, v in trace.controller.items()})
-        values.update(
-            {k: np.full(n + 1, v) for k, v in trace.params.items() if not isinstance(v, str)}
-        )
+        values.update({k: np.full(n + 1, v) for k, v in numeric(trace.params).items()})
         for name, series in values.items():
             env.setdefault(name, []).append(np.asarray(series, dtype=float)[:n])
     stack = lambda table: {k: np.concatenate(v) for k, v in table.items()}  # noqa: E731

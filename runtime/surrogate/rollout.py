@@ -42,7 +42,7 @@ from cegis.runtime.expr import (
 )
 from cegis.runtime.registry import registry
 from cegis.runtime.scenario import ControllerTemplate, Dynamics, Scenario
-from cegis.runtime.trace import PerceptionTrace, Trace
+from cegis.runtime.trace import PerceptionTrace, Trace, numeric, perception_error
 
 RK4_SUBSTEPS = 4
 
@@ -239,7 +239,7 @@ def replay(scenario: Scenario, trace: Trace, controller: Mapping[str, float]) ->
     for state in surrogate.state:
         if state not in trace.signals:
             raise CegisError(f"the trace has no signal {state!r} (alpha of the surrogate)")
-    params = {k: float(v) for k, v in trace.params.items() if not isinstance(v, str)}
+    params = numeric(trace.params)
     recorded_state = {s: np.asarray(trace.signals[s], dtype=float) for s in surrogate.state}
     errors: dict[str, np.ndarray] = {}
     for relation in surrogate.perceive:
@@ -252,7 +252,7 @@ def replay(scenario: Scenario, trace: Trace, controller: Mapping[str, float]) ->
             nominal = np.broadcast_to(
                 evaluate(relation.nominal, {**params, **recorded_state}), (n,)
             )
-            errors[relation.output] = np.where(recorded == math.inf, math.inf, recorded - nominal)
+            errors[relation.output] = perception_error(recorded, nominal)
 
     nominals = {r.output: compile_expr(r.nominal) for r in surrogate.perceive}
 

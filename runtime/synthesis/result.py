@@ -76,7 +76,8 @@ class SynthesisResult:
             "status": self.status,
             "reason": self.reason,
             "controller": {
-                name: _number(value / params[name].scale) for name, value in self.controller.items()
+                name: _number(params[name].in_unit(value))
+                for name, value in self.controller.items()
             },
             "robustness": {
                 "overall": _number(self.robustness),

@@ -233,7 +233,7 @@ def _result(
     objective = {"select": settings.select, "margin": settings.margin}
     if settings.select == "nearest":
         objective["reference"] = {
-            c.name: float(v) / c.scale
+            c.name: c.in_unit(float(v))
             for c, v in zip(problem.controller, problem.to_box(rule.reference), strict=True)
         }
     return SynthesisResult(

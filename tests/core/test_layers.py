@@ -18,7 +18,7 @@ HALVES = {"cegis": ROOT / "cegis", "cegis.lang": ROOT / "lang", "cegis.runtime":
 #: runtime's packages and top-level modules, lowest first. A part imports only parts of lower
 #: layers; parts of one layer are independent of each other.
 LAYERS = (
-    ("settings", "expr", "trace"),
+    ("settings", "expr", "trace", "progress"),
     ("mtl",),  # formulas and their monitors
     ("scenario",),  # the compiled scenario (its specs are mtl formulas)
     ("cube", "plugin"),  # the parameter cube; what a plugin declares

@@ -20,6 +20,7 @@ from cegis.runtime.synthesis import closed_loop
 from cegis.runtime.synthesis.attack import pairs
 from cegis.runtime.synthesis.problem import compile_problem
 from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
+from cegis.runtime.trace import perception_error
 
 # Overlapping clusters (one with a state-dependent band), a miss region overlapping the second
 # cluster and reaching past it, exact perception beyond |x| = 1.
@@ -52,7 +53,7 @@ def _traces(perception, n=400, seed=3, controller=(-1.0, 0.0)):
 def test_every_perceived_value_lies_in_h_M(perception):
     _, _, signals = _traces(perception)
     x, x_hat = signals["x"], signals["x_hat"]
-    error = np.where(x_hat == math.inf, math.inf, x_hat - x)
+    error = perception_error(x_hat, x)
     assert OUTPUT.contains(x[..., None], error).all()
     # Each kind of value occurs: exact (0), inside a band, and a miss.
     assert (error == math.inf).any() and (error == 0).any() and (np.abs(error) > 0.01).any()

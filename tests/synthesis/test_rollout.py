@@ -16,7 +16,7 @@ from cegis.runtime.expr import Binary, Name, torch_backend
 from cegis.runtime.mtl.monitor import evaluate_specs
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 from cegis.runtime.surrogate.rollout import integrate, replay, rollout
-from cegis.runtime.trace import PerceptionTrace, Trace
+from cegis.runtime.trace import PerceptionTrace, Trace, perception_error
 
 LANE = load(ROOT / "scenarios" / "lane.scn")
 
@@ -111,7 +111,7 @@ def test_replay_adds_the_recorded_errors_to_the_surrogates_own_state():
     out = replay(scenario, trace, {"p1": -2.0, "p2": 0.0})
     x_m, y_m = out.signals["x"], out.perception["x_hat"].values
     assert x_m[0] == 0.5 and len(x_m) == len(x_sim)
-    errors = np.where(recorded == math.inf, math.inf, recorded - x_sim)
+    errors = perception_error(recorded, x_sim)
     np.testing.assert_allclose(
         np.where(np.isinf(errors), 0, y_m - x_m), np.where(np.isinf(errors), 0, errors)
     )
