@@ -6,8 +6,10 @@ its first controller.
     python bench/independent_check.py RUN --random 200 --corners 60   # a quicker look
 
 Each campaign is a plain `cegis falsify` run folder under RUN/independent/. Prints, per
-controller and campaign, the simulations, counterexamples and the 95% Clopper-Pearson interval
-of the violation rate (for `random`: over the scenario's parameter distributions).
+controller and campaign, the simulations and counterexamples, and for the random campaign the
+95% Clopper-Pearson interval of the violation rate over the scenario's parameter distributions:
+its worlds are i.i.d. draws from them. The corners campaign (the box's corners, then Sobol
+points) is no i.i.d. sample of anything, so it gets no interval: it searches the box's edges.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     ran = [it for it in result["iterations"] if "falsification" in it]
     controllers = {"final": ran[-1]["controller"], "first": ran[0]["controller"]}
     print(f"{result['name']}: {result['status']} ({result['reason']})")
-    print(f"{'controller':<42} {'campaign':<8} {'sims':>5} {'cex':>4} {'95% CP interval':>18}")
+    print(f"{'controller':<42} {'campaign':<8} {'sims':>5} {'cex':>4} {'95% CP interval':>21}")
     for label, declared in controllers.items():
         si = {p.name: p.from_unit(declared[p.name]) for p in template.params}
         shown = ", ".join(f"{k}={v:.4g}" for k, v in declared.items())
@@ -54,11 +56,13 @@ def main(argv: list[str] | None = None) -> int:
                 resume=(out / "store.sqlite").exists(),
             )
             found = len(done.counterexamples)
-            ok = summary["violation_rate"]["trials"]
-            low, high = clopper_pearson(found, ok)
+            bound = "no bound (not i.i.d.)"
+            if sampler == "random":
+                low, high = clopper_pearson(found, summary["violation_rate"]["trials"])
+                bound = f"[{low:.4f}, {high:.4f}]"
             print(
                 f"{label + ' (' + shown + ')':<42} {sampler:<8} {len(done.samples):>5} "
-                f"{found:>4} {f'[{low:.4f}, {high:.4f}]':>18}",
+                f"{found:>4} {bound:>21}",
                 flush=True,
             )
     return 0

@@ -4,8 +4,8 @@
                           [--grid 21] [--chunk 8] [--skip-grid]
 
 For each scenario and error model (exact perception, E = 0, the hand-made 5-cluster models
-in bench/models/, written after NOTES.md's measurements of the two detectors, or the path of a
-model.json, for example one a `cegis check` run learned):
+in bench/models/, written after measuring the two detectors (docs/synthesis.md, Figures), or
+the path of a model.json, for example one a `cegis check` run learned):
 - the grid: every point of a grid of N points per parameter over the controller box, judged by
   the attack (`Attack` with structured-scenario seed 1, random-scenario seed 5), `chunk` points
   at a time;
