@@ -159,8 +159,22 @@ def torch_backend(temperature: float | None = None) -> Backend:
     """
     import torch
 
-    def tensor(x: Any) -> Any:
-        return x if isinstance(x, torch.Tensor) else torch.as_tensor(x, dtype=torch.float64)
+    ops = _exact_torch_ops(torch)
+    if temperature is None:
+        return Backend(ops)
+    if not (math.isfinite(temperature) and temperature > 0):
+        raise ValueError(f"temperature must be a positive number, got {temperature!r}")
+    return Backend({**ops, **_smooth_torch_ops(torch, temperature)})
+
+
+def _torch_tensor(torch: Any) -> Callable[[Any], Any]:
+    """x as a tensor (float64 unless it is one already)."""
+    return lambda x: x if isinstance(x, torch.Tensor) else torch.as_tensor(x, dtype=torch.float64)
+
+
+def _exact_torch_ops(torch: Any) -> dict[str, Callable[..., Any]]:
+    """The exact torch backend's operations: numpy's, on tensors."""
+    tensor = _torch_tensor(torch)
 
     def pair(fn: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
         return lambda a, b: fn(tensor(a), tensor(b))
@@ -194,10 +208,12 @@ def torch_backend(temperature: float | None = None) -> Backend:
         "stack": lambda xs: torch.stack(torch.broadcast_tensors(*(tensor(x) for x in xs)), dim=-1),
         "isfinite": lambda x: torch.isfinite(tensor(x)),
     }
-    if temperature is None:
-        return Backend(ops)
-    if not (math.isfinite(temperature) and temperature > 0):
-        raise ValueError(f"temperature must be a positive number, got {temperature!r}")
+    return ops
+
+
+def _smooth_torch_ops(torch: Any, temperature: float) -> dict[str, Callable[..., Any]]:
+    """The operations the smooth backend replaces (see torch_backend), at `temperature`."""
+    tensor = _torch_tensor(torch)
 
     def guarded(soft: Callable[..., Any], hard: Callable[..., Any]) -> Callable[..., Any]:
         """soft(...) where every operand is finite, hard(...) elsewhere; soft never sees inf."""
@@ -239,26 +255,23 @@ def torch_backend(temperature: float | None = None) -> Backend:
 
     max_ = guarded(soft_max, torch.maximum)
     min_ = guarded(soft_min, torch.minimum)
-    ops.update(
-        {
-            "min": _reduce(min_),
-            "max": _reduce(max_),
-            "clip": lambda x, lo, hi: min_(max_(x, lo), hi),
-            "sign": guarded(lambda x: torch.tanh(x / width(x)), torch.sign),
-            "compare": lambda op, a, b: guarded(
-                lambda x, y: degree(op, x, y),
-                lambda x, y: _COMPARISONS[op](x, y).to(torch.float64),
-            )(a, b),
-            "where": lambda c, a, b: guarded(
-                lambda x, y, z: blend(x, y, z),
-                lambda x, y, z: torch.where(x >= 0.5, y, z),
-            )(tensor(c).to(torch.float64), a, b),
-            "logical_and": lambda a, b: tensor(a).to(torch.float64) * tensor(b),
-            "logical_or": lambda a, b: _prob_or(tensor(a).to(torch.float64), tensor(b)),
-            "logical_not": lambda a: 1.0 - tensor(a).to(torch.float64),
-        }
-    )
-    return Backend(ops)
+    return {
+        "min": _reduce(min_),
+        "max": _reduce(max_),
+        "clip": lambda x, lo, hi: min_(max_(x, lo), hi),
+        "sign": guarded(lambda x: torch.tanh(x / width(x)), torch.sign),
+        "compare": lambda op, a, b: guarded(
+            lambda x, y: degree(op, x, y),
+            lambda x, y: _COMPARISONS[op](x, y).to(torch.float64),
+        )(a, b),
+        "where": lambda c, a, b: guarded(
+            lambda x, y, z: blend(x, y, z),
+            lambda x, y, z: torch.where(x >= 0.5, y, z),
+        )(tensor(c).to(torch.float64), a, b),
+        "logical_and": lambda a, b: tensor(a).to(torch.float64) * tensor(b),
+        "logical_or": lambda a, b: _prob_or(tensor(a).to(torch.float64), tensor(b)),
+        "logical_not": lambda a: 1.0 - tensor(a).to(torch.float64),
+    }
 
 
 def _prob_or(a: Any, b: Any) -> Any:
