@@ -23,6 +23,13 @@ class Context:
     def error(self, span: Span, code: str, message: str, hint: str | None = None) -> None:
         self.diagnostics.append(Diagnostic.at(span, Severity.ERROR, code, message, hint))
 
+    def unknown(
+        self, span: Span, code: str, what: str, name: str, known: Iterable[str], plural: str
+    ) -> None:
+        """The error for a name that is none of `known`: `unknown <what> 'name'`, with a
+        did-you-mean hint (or the list of the `plural` there are, when nothing is close)."""
+        self.error(span, code, f"unknown {what} {name!r}", suggest(name, known, plural))
+
     def warning(self, span: Span, code: str, message: str, hint: str | None = None) -> None:
         self.diagnostics.append(Diagnostic.at(span, Severity.WARNING, code, message, hint))
 

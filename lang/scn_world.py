@@ -108,12 +108,8 @@ class WorldChecks(CheckerBase):
         info = self.registry.worlds.get(node.name.name)
         self.world = sc.WorldSpec(node.name.name, {})
         if info is None:
-            self.ctx.error(
-                node.name.span,
-                "E210",
-                f"unknown world {node.name.name!r}",
-                suggest(node.name.name, self.registry.worlds, "worlds"),
-            )
+            worlds = self.registry.worlds
+            self.ctx.unknown(node.name.span, "E210", "world", node.name.name, worlds, "worlds")
             return
         self.world_info = info
         props = self._properties(node.properties, info.properties, f"world {info.name}")
@@ -185,11 +181,9 @@ class WorldChecks(CheckerBase):
         symbol = self._declare(node.name, "agent", self.ctx.source(node.span))
         if kind is None:
             self.poisoned.add(node.name.name)
-            self.ctx.error(
-                node.kind.span,
-                "E213",
-                f"unknown agent kind {node.kind.name!r}",
-                suggest(node.kind.name, self.registry.agent_kinds, "agent kinds"),
+            kinds = self.registry.agent_kinds
+            self.ctx.unknown(
+                node.kind.span, "E213", "agent kind", node.kind.name, kinds, "agent kinds"
             )
             return
         if self.world_info is not None and kind.name not in self.world_info.agent_kinds:
@@ -251,11 +245,9 @@ class WorldChecks(CheckerBase):
     def _perception(self, node: ast.PerceptionDecl) -> None:
         info = self.registry.perception.get(node.module.name)
         if info is None:
-            self.ctx.error(
-                node.module.span,
-                "E217",
-                f"unknown perception module {node.module.name!r}",
-                suggest(node.module.name, self.registry.perception, "perception modules"),
+            modules, name = self.registry.perception, node.module.name
+            self.ctx.unknown(
+                node.module.span, "E217", "perception module", name, modules, "perception modules"
             )
             self._declare(node.output, "perception", self.ctx.source(node.span))
             self.poisoned.add(node.output.name)
