@@ -40,22 +40,9 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
     # ------------------------------------------------------------ driver
 
     def check(self, tree: ast.ScnFile) -> None:
-        first: dict[type, Any] = {}
-        for statement in tree.statements:
-            kind = type(statement)
-            if kind in SINGLE:
-                if kind in first:
-                    self.ctx.error(
-                        statement.span,
-                        "E502",
-                        f"a second {keyword(statement)!r} statement",
-                        f"the first is at line {first[kind].span.line}",
-                    )
-                    continue
-                first[kind] = statement
-        statements = [
-            s for s in tree.statements if type(s) not in SINGLE or first.get(type(s)) is s
-        ]
+        """Check every statement, in the order each needs the others' declarations, and build
+        the Scenario when nothing failed."""
+        first, statements = self._singles(tree)
         of = lambda kind: [s for s in statements if isinstance(s, kind)]  # noqa: E731
 
         scenario = first.get(ast.ScenarioDecl)
@@ -88,37 +75,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
         falsify, synthesize, learn = (
             settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
         )
-
-        missing = [
-            (ast.ScenarioDecl, "scenario NAME"),
-            (ast.WorldDecl, "world NAME"),
-            (ast.StepDecl, "step 50 ms"),
-            (ast.TerminateDecl, "terminate after 4 s"),
-            (ast.ControllerDecl, "controller NAME(p in [lo, hi] = init, ...)"),
-            (ast.SurrogateDecl, "surrogate"),
-        ]
-        for kind, example in missing:
-            if kind not in first:
-                self.ctx.error(
-                    top(self.ctx),
-                    "E501",
-                    f"the scenario has no {example.split()[0]!r} statement",
-                    f"add `{example}`",
-                )
-        if "ego" not in self.names:
-            self.ctx.error(
-                top(self.ctx),
-                "E503",
-                "the scenario has no agent named 'ego'",
-                "add `ego = new Car with ...`",
-            )
-        if not of(ast.RequireDecl):
-            self.ctx.error(
-                top(self.ctx),
-                "E509",
-                "the scenario requires no spec",
-                "add `require SPEC, ...` (phi_S)",
-            )
+        self._missing(first, bool(of(ast.RequireDecl)))
         self._unused()
         if self.ctx.failed:
             return
@@ -142,6 +99,60 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             synthesize=synthesize,
             learn=learn,
         )
+
+    def _singles(self, tree: ast.ScnFile) -> tuple[dict[type, Any], list[Any]]:
+        """The first statement of each kind a scenario has once (E502 for a second one), and
+        the statements to check: all but those seconds."""
+        first: dict[type, Any] = {}
+        for statement in tree.statements:
+            kind = type(statement)
+            if kind in SINGLE:
+                if kind in first:
+                    self.ctx.error(
+                        statement.span,
+                        "E502",
+                        f"a second {keyword(statement)!r} statement",
+                        f"the first is at line {first[kind].span.line}",
+                    )
+                    continue
+                first[kind] = statement
+        statements = [
+            s for s in tree.statements if type(s) not in SINGLE or first.get(type(s)) is s
+        ]
+        return first, statements
+
+    def _missing(self, first: dict[type, Any], requires: bool) -> None:
+        """The errors for what every scenario needs and this one lacks."""
+        missing = [
+            (ast.ScenarioDecl, "scenario NAME"),
+            (ast.WorldDecl, "world NAME"),
+            (ast.StepDecl, "step 50 ms"),
+            (ast.TerminateDecl, "terminate after 4 s"),
+            (ast.ControllerDecl, "controller NAME(p in [lo, hi] = init, ...)"),
+            (ast.SurrogateDecl, "surrogate"),
+        ]
+        for kind, example in missing:
+            if kind not in first:
+                self.ctx.error(
+                    top(self.ctx),
+                    "E501",
+                    f"the scenario has no {example.split()[0]!r} statement",
+                    f"add `{example}`",
+                )
+        if "ego" not in self.names:
+            self.ctx.error(
+                top(self.ctx),
+                "E503",
+                "the scenario has no agent named 'ego'",
+                "add `ego = new Car with ...`",
+            )
+        if not requires:
+            self.ctx.error(
+                top(self.ctx),
+                "E509",
+                "the scenario requires no spec",
+                "add `require SPEC, ...` (phi_S)",
+            )
 
     def _physics_step(self, span: Span, step: float) -> float | None:
         """The step, if the world can advance by it: at least one of its physics steps (a
