@@ -31,38 +31,10 @@ class ControllerChecks(CheckerBase):
         )
         params, bindings = [], {}
         for p in node.params:
-            unit, scale, t = self._unit(p.unit)
-            what = f"a bound of {p.name.name}"
-            low = constant(self.ctx, p.low, what, t, scale)
-            high = constant(self.ctx, p.high, what, t, scale)
-            initial = (
-                None
-                if p.initial is None
-                else constant(self.ctx, p.initial, f"the initial value of {p.name.name}", t, scale)
-            )
-            symbol = self._declare(p.name, "controller_param", self.ctx.source(p.span))
-            self.poisoned.add(p.name.name)
-            if low is None or high is None or symbol is None:
-                continue
-            if low > high or math.isinf(high - low):
-                self.ctx.error(
-                    p.span, "E401", f"the bounds of {p.name.name} must be finite with low <= high"
-                )
-                continue
-            if initial is None and p.initial is not None:
-                continue
-            initial = (low + high) / 2 if initial is None else initial
-            if not low - 1e-12 <= initial <= high + 1e-12:
-                self.ctx.error(
-                    p.initial.span,
-                    "E404",  # type: ignore[union-attr]
-                    f"the initial value of {p.name.name} lies outside its bounds",
-                    f"bounds [{self.ctx.source(p.low.span)}, {self.ctx.source(p.high.span)}]",
-                )
-                continue
-            self.poisoned.discard(p.name.name)
-            params.append(sc.ControllerParam(p.name.name, low, high, initial, unit, scale))
-            bindings[p.name.name] = Binding(t, p.name.name, symbol)
+            checked = self._controller_param(p)
+            if checked is not None:
+                params.append(checked[0])
+                bindings[p.name.name] = checked[1]
         for name, (_, t, symbol) in self.outputs.items():
             bindings[name] = Binding(t, name, symbol)
         ego = self.agents.get("ego")
@@ -135,3 +107,41 @@ class ControllerChecks(CheckerBase):
                     symbol.span, "I603", f"perception output {name!r} is not read by the controller"
                 )
         return sc.ControllerTemplate(node.name.name, tuple(params), tuple(law))
+
+    def _controller_param(
+        self, p: ast.ControllerParamDecl
+    ) -> tuple[sc.ControllerParam, Binding] | None:
+        """One `p in [lo, hi] = init` of the controller's head, checked (E401, E404), or None
+        (the name then stays poisoned: its uses report nothing more)."""
+        unit, scale, t = self._unit(p.unit)
+        what = f"a bound of {p.name.name}"
+        low = constant(self.ctx, p.low, what, t, scale)
+        high = constant(self.ctx, p.high, what, t, scale)
+        initial = (
+            None
+            if p.initial is None
+            else constant(self.ctx, p.initial, f"the initial value of {p.name.name}", t, scale)
+        )
+        symbol = self._declare(p.name, "controller_param", self.ctx.source(p.span))
+        self.poisoned.add(p.name.name)
+        if low is None or high is None or symbol is None:
+            return None
+        if low > high or math.isinf(high - low):
+            self.ctx.error(
+                p.span, "E401", f"the bounds of {p.name.name} must be finite with low <= high"
+            )
+            return None
+        if initial is None and p.initial is not None:
+            return None
+        initial = (low + high) / 2 if initial is None else initial
+        if not low - 1e-12 <= initial <= high + 1e-12:
+            self.ctx.error(
+                p.initial.span,
+                "E404",  # type: ignore[union-attr]
+                f"the initial value of {p.name.name} lies outside its bounds",
+                f"bounds [{self.ctx.source(p.low.span)}, {self.ctx.source(p.high.span)}]",
+            )
+            return None
+        self.poisoned.discard(p.name.name)
+        param = sc.ControllerParam(p.name.name, low, high, initial, unit, scale)
+        return param, Binding(t, p.name.name, symbol)
