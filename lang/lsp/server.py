@@ -256,6 +256,13 @@ def _version() -> str:
 
 def register(server: CegisLanguageServer) -> None:
     """Attach the protocol handlers to a server."""
+    _register_documents(server)
+    _register_features(server)
+
+
+def _register_documents(server: CegisLanguageServer) -> None:
+    """The lifecycle: shutdown, the client's watch on .mtl files, documents opened, changed
+    and closed, watched files changed on disk."""
 
     @server.feature(types.SHUTDOWN)
     def shutdown(ls: CegisLanguageServer, params: Any) -> None:
@@ -313,6 +320,11 @@ def register(server: CegisLanguageServer) -> None:
             path = uris.to_fs_path(change.uri)
             if path and ls.open_text(path) is None:
                 ls.publish_readers(path)
+
+
+def _register_features(server: CegisLanguageServer) -> None:
+    """What the editor asks about a position or a document: hover, definition, completion,
+    symbols."""
 
     @server.feature(types.TEXT_DOCUMENT_HOVER)
     @guarded(lambda: None)
