@@ -35,13 +35,15 @@ def main() -> int:
     parser.add_argument("--domain", choices=("box", "oblique", "hull"))
     args = parser.parse_args()
 
+    from cegis.lang import load
     from cegis.runtime.learning.data import point_sets
     from cegis.runtime.learning.learn import fit_model
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
     folders = [Path(r) for r in args.runs] or [_campaign()]
     runs = [read_run(folder) for folder in folders]
-    scenario, _ = run_scenario(runs)
+    path, _ = run_scenario(runs)
+    scenario = load(path)
     traces, _ = run_traces(scenario, runs)
     traces = traces[: args.traces]
     folder = ", ".join(str(f) for f in folders)

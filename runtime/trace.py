@@ -8,7 +8,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cegis.runtime.scenario import Value
+
+def numeric(params: Mapping[str, float | str]) -> dict[str, float]:
+    """The numeric values of an episode's parameters (an `Options` name is not a number):
+    what expressions over the parameters can read."""
+    return {k: float(v) for k, v in params.items() if not isinstance(v, str)}
+
+
+def perception_error(values: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+    """A perception output's error against its nominal value, y - nominal, with +inf (nothing
+    detected) kept as +inf."""
+    with np.errstate(invalid="ignore"):
+        return np.where(values == math.inf, math.inf, values - nominal)
 
 
 @dataclass
@@ -40,7 +51,7 @@ class Trace:
     observables: dict[str, np.ndarray] = field(default_factory=dict)
     perception: dict[str, PerceptionTrace] = field(default_factory=dict)
     controls: dict[str, np.ndarray] = field(default_factory=dict)
-    params: dict[str, Value] = field(default_factory=dict)
+    params: dict[str, float | str] = field(default_factory=dict)  # a scenario's Value per name
     controller: dict[str, float] = field(default_factory=dict)
 
     @property

@@ -256,7 +256,8 @@ def learn(
     if target is not None and not target.parent.is_dir():
         raise CegisError(f"--out {target}: no folder {target.parent}")
     read = [read_run(folder) for folder in runs]
-    loaded, remarks = run_scenario(read, None if scenario is None else str(scenario))
+    path, remarks = run_scenario(read, None if scenario is None else str(scenario))
+    loaded = scenario_of(path)
     for remark in remarks:
         (notes or (lambda _: None))(remark)
     traces, labels = run_traces(loaded, read, include_safe, progress=progress)
@@ -311,12 +312,13 @@ def check(
     scheduler: str | None = None,
     resume: bool = False,
     report: bool = True,
-    on_phase: Callable[[str, int, dict[str, Any]], None] | None = None,
+    on_phase: Callable[[str, int, Any], None] | None = None,
 ) -> CheckResult:
     """Run (or, with `resume`, continue) Algorithm 1 in the folder `out` (default
     runs/<scenario>-<time>): synthesize, falsify on the simulator, learn, repeat. `workers`,
     `executor` and `scheduler` say where episodes run (never what they give); `report` writes
-    OUT/report.html; `on_phase(phase, iteration, record)` sees the loop's progress."""
+    OUT/report.html; `on_phase(phase, iteration, record)` sees the loop's progress (record: the
+    iteration's IterationRecord, or None)."""
     from cegis.runtime.falsify.run import Execution
     from cegis.runtime.loop.algorithm import CheckOptions
     from cegis.runtime.loop.algorithm import check as algorithm_1
@@ -330,5 +332,5 @@ def check(
     if report:
         from cegis.runtime.report.html import write_report
 
-        write_report(folder)
+        write_report(folder, loaded)
     return CheckResult.from_json(record, out=folder)

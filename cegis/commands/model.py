@@ -87,6 +87,7 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
+    from cegis.lang import load as load_scenario
     from cegis.runtime.learning.coverage import coverage
     from cegis.runtime.learning.describe import describe
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
@@ -98,7 +99,8 @@ def _show(args: argparse.Namespace) -> int:
     covered = None
     if args.against:
         run = read_run(args.against)
-        scenario, notes = run_scenario([run])
+        path, notes = run_scenario([run])
+        scenario = load_scenario(path)
         for note in notes:
             print(note, file=sys.stderr)
         progress = _progress("replaying safe samples") if args.include_safe else None
