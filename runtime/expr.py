@@ -1,8 +1,9 @@
 """The small, safe expression language of cegis: predicates, control laws, alpha, dynamics.
 
 Scenario and spec files never execute Python; lang/ compiles their expressions to these nodes and
-the runtime evaluates them elementwise on numpy arrays (simulation, monitoring) or torch tensors
-(gradient-based synthesis) through one `evaluate`.
+the runtime evaluates them elementwise on numpy arrays (simulation, monitoring), torch tensors
+(gradient-based synthesis) or intervals with outward rounding (`cegis prove`, the values of
+cegis.runtime.interval) through one `evaluate`.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from functools import cache
 from typing import Any
 
 import numpy as np
+
+from cegis.runtime import interval as iv
 
 
 @dataclass(frozen=True)
@@ -139,6 +142,67 @@ NUMPY = Backend(
         "logical_not": np.logical_not,
         "stack": lambda xs: np.stack(np.broadcast_arrays(*xs), axis=-1),
         "isfinite": np.isfinite,
+    }
+)
+
+#: Sound enclosures: every value an expression takes on points of its interval operands
+#: (cegis.runtime.interval; the numpy backend's float64 results included).
+INTERVAL = Backend(
+    {
+        "asarray": iv.Interval.of,
+        "constant": iv.Interval.of,
+        "abs": iv.absolute,
+        "min": iv.reduce(iv.minimum),
+        "max": iv.reduce(iv.maximum),
+        "clip": iv.clip,
+        "sign": iv.sign,
+        "sqrt": iv.sqrt,
+        "exp": iv.exp,
+        "log": iv.log,
+        "sin": iv.sin,
+        "cos": iv.cos,
+        "tan": iv.tan,
+        "atan": iv.atan,
+        "atan2": iv.atan2,
+        "hypot": iv.hypot,
+        "power": iv.power,
+        "compare": iv.compare,
+        "where": iv.where,
+        "logical_and": iv.logical_and,
+        "logical_or": iv.logical_or,
+        "logical_not": iv.logical_not,
+        "stack": iv.stack,
+        "isfinite": iv.isfinite,
+    }
+)
+
+#: Intervals with interval derivatives (cegis.runtime.interval.Dual): the Jacobian of a step map
+#: over a box, for the mean-value form of `cegis prove`. Comparisons give boolean intervals.
+INTERVAL_DUAL = Backend(
+    {
+        "asarray": iv.Dual.of,
+        "constant": iv.Dual.of,
+        "abs": iv.dual_abs,
+        "min": iv.reduce_dual(iv.dual_minimum),
+        "max": iv.reduce_dual(iv.dual_maximum),
+        "clip": iv.dual_clip,
+        "sign": iv.dual_sign,
+        "sqrt": iv.dual_sqrt,
+        "exp": iv.dual_exp,
+        "log": iv.dual_log,
+        "sin": iv.dual_sin,
+        "cos": iv.dual_cos,
+        "tan": iv.dual_tan,
+        "atan": iv.dual_atan,
+        "atan2": iv.dual_atan2,
+        "hypot": iv.dual_hypot,
+        "power": iv.dual_power,
+        "compare": iv.dual_compare,
+        "where": iv.dual_where,
+        "logical_and": iv.logical_and,
+        "logical_or": iv.logical_or,
+        "logical_not": iv.logical_not,
+        "isfinite": iv.dual_isfinite,
     }
 )
 

@@ -1,0 +1,1 @@
+"""`cegis prove`: sound interval reachability of the surrogate closed loop."""
