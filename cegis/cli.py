@@ -32,6 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("report", "render the HTML report of a check run again from its folder"),
     "model": ("model", "learn the perception error model from falsification runs; show, plot it"),
     "synth": ("synth", "synthesize controller parameters robust to the perception error model"),
+    "prove": ("prove", "prove phi_M on the surrogate by interval reachability over boxes of X_M^0"),
     "lsp": ("lsp", "run the language server for .scn and .mtl files over stdio"),
 }
 

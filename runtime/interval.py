@@ -5,7 +5,7 @@ MTL semantics.
 An `Interval` is a pair of float64 arrays lo <= hi of one shape (a batch of boxes). Every
 operation returns an interval holding every value the operation takes on points of its operands,
 both in real arithmetic and in the float64 arithmetic the numpy backend computes: each bound that
-is rounded is moved one unit in the last place outward (`numpy.nextafter`), two for the library
+is rounded is moved at least one unit in the last place outward (`down`, `up`), two for the library
 functions (sin, tan, exp, ...), whose results are within one unit of the true value. Operations
 that are exact in floating point (negation, min, max, abs, clip, comparisons) are not widened.
 A result that may be undefined on some point (NaN: inf - inf, 0 * inf, a division by an interval
@@ -28,27 +28,25 @@ import numpy as np
 Bound = np.ndarray
 
 
+def _step(x: np.ndarray, ulps: int) -> np.ndarray:
+    """At least `ulps` units in the last place of x (>= the smallest subnormal times ulps): for
+    a normal x, |x| * 2^-52 is one to two units. Infinite x gives a finite step, so an infinite
+    bound stays infinite (inf - 1e300 == inf)."""
+    return np.minimum(np.abs(x) * (ulps * 2.0**-52), 1e300) + ulps * 5e-324
+
+
 def down(x: Any, ulps: int = 1) -> Bound:
-    """x moved `ulps` units in the last place towards -inf (+inf stays +inf; NaN stays NaN, which
-    an Interval turns into the whole line)."""
+    """A float at least `ulps` units in the last place below x (as far as numpy.nextafter
+    `ulps` times, or farther); infinities stay, NaN stays NaN (an Interval makes it the line).
+    Cheaper than nextafter, which dominated the cost of a proof."""
     x = np.asarray(x, dtype=float)
-    out = x
-    for _ in range(ulps):
-        out = np.nextafter(out, -np.inf)
-    if np.isposinf(x).any():
-        out = np.where(x == np.inf, x, out)
-    return out
+    return x - _step(x, ulps)
 
 
 def up(x: Any, ulps: int = 1) -> Bound:
-    """x moved `ulps` units in the last place towards +inf (-inf stays -inf)."""
+    """A float at least `ulps` units in the last place above x (see `down`)."""
     x = np.asarray(x, dtype=float)
-    out = x
-    for _ in range(ulps):
-        out = np.nextafter(out, np.inf)
-    if np.isneginf(x).any():
-        out = np.where(x == -np.inf, x, out)
-    return out
+    return x + _step(x, ulps)
 
 
 class Interval:
@@ -62,7 +60,7 @@ class Interval:
         hi = lo if hi is None else np.asarray(hi, dtype=float)
         if lo.shape != hi.shape:
             lo, hi = np.broadcast_arrays(lo, hi)
-        if math.isnan(lo.sum() + hi.sum()):  # NaN somewhere, or inf - inf in the sums
+        if np.isnan(lo).any() or np.isnan(hi).any():
             undefined = np.isnan(lo) | np.isnan(hi)
             lo, hi = np.where(undefined, -np.inf, lo), np.where(undefined, np.inf, hi)
         self.lo, self.hi = lo, hi
@@ -494,8 +492,10 @@ def dual_clip(x: Any, low: Any, high: Any) -> Dual:
 
 def dual_abs(x: Any) -> Dual:
     x = Dual.of(x)
-    slope = Interval(np.where(x.value.hi < 0, -1.0, np.where(x.value.lo > 0, 1.0, -1.0)),
-                     np.where(x.value.hi < 0, -1.0, 1.0))
+    slope = Interval(
+        np.where(x.value.hi < 0, -1.0, np.where(x.value.lo > 0, 1.0, -1.0)),
+        np.where(x.value.hi < 0, -1.0, 1.0),
+    )
     return _chain(x, absolute(x.value), slope)
 
 

@@ -41,6 +41,12 @@ from cegis.runtime.synthesis.problem import Problem
 
 _ALGEBRA = IntervalAlgebra()
 
+#: Relative widening of each step's enclosure. The mean-value form encloses the step map in real
+#: arithmetic; the float64 rollout of the numpy backend differs from it by rounding errors of a
+#: few units in the last place of the step's intermediate values (about 1e-15 relative here),
+#: which this covers, so that the enclosure holds the numpy rollout's own states too.
+FLOAT_SLACK = 1e-12
+
 
 def halfspaces(domain: Box) -> tuple[np.ndarray, np.ndarray]:
     """The domain as A x <= b: a box's rows are +e_i <= high_i and -e_i <= -low_i."""
@@ -133,55 +139,168 @@ def reach(
     (episode; an empty mapping under step).
 
     The loop of `rollout` (a sample every step: y(i) from h_M, u(i) from the law, both held
-    while RK4 integrates the step), with the step map x(i+1) = F(x(i), e(i), w(i)) enclosed
-    twice and the two intersected: plainly on the boxes, and by the mean-value form
-    F(c) + J (V - c), J the interval Jacobian of F over the boxes V of the state, the perception
-    errors e (each anywhere in its hull of E(x(i))) and the disturbances w, c their centres."""
+    while RK4 integrates the step). The state set of each box is kept in two forms, intersected
+    at every sample: a plain box, the step map x(i+1) = F(x(i), e(i), w(i)) evaluated on boxes;
+    and a first-order form x = c + C eps + R over the q parameters' unit box eps in [-1, 1]^q
+    (c a point, C a point matrix, R an interval remainder), carried by the mean-value form
+    F(x) in F(c) + J (x - c) + J_e (e - e^) + J_w (w - w^) with J the interval Jacobian over the
+    box (`Affine.step`). The first form keeps what plain intervals lose: a contracting loop
+    contracts the set along C (for a linear system the form is exact up to rounding), and the
+    initial states that share a parameter stay tied."""
     scenario = problem.scenario
     surrogate = scenario.surrogate
+    states = surrogate.state
     batch = next(iter(params.values())).shape[0] if params else 1
     env: dict[str, Any] = {**params, **controller}
-    x = {
-        s: Interval.of(evaluate(surrogate.initial[s], params, INTERVAL)).broadcast_to((batch,))
-        for s in surrogate.state
-    }
+    form = Affine.initial(surrogate, params, batch)
+    box = form.box()
     active = {
         name: np.zeros((batch, len(m.clusters)), dtype=bool) for name, m in problem.models.items()
     }
-    w = {s: Interval(lo, hi) for s, (lo, hi) in problem.disturbance.items()}
+    w = {s: Interval(lo, hi).broadcast_to((batch,)) for s, (lo, hi) in problem.disturbance.items()}
     controls = control_names(scenario)
     series: dict[str, list[Interval]] = {}
     invalid = np.zeros(batch, dtype=bool)
     for i in range(scenario.steps):
+        x = {s: box[..., k] for k, s in enumerate(states)}
         errors = {}
         for name, model in problem.models.items():
             inputs = iv.stack([x[n] for n in model.inputs])
             errors[name], may = error_set(model, inputs, position.get(name))
             active[name] |= may
-        variables = {**{("x", s): v for s, v in x.items()}, **{("e", k): v for k, v in errors.items()}}
-        variables.update({("w", s): v.broadcast_to((batch,)) for s, v in w.items()})
-        seeded = _seed(variables)
-        y, u, step = _step(problem, env, seeded, INTERVAL_DUAL, last=i + 1 == scenario.steps)
+        around = iv.hull(box, Interval(form.c))  # the Jacobian's box holds the centre
+        variables = {
+            **{("x", s): around[..., k] for k, s in enumerate(states)},
+            **{("e", k): v for k, v in errors.items()},
+            **{("w", s): v for s, v in w.items()},
+        }
+        y, u, step = _step(
+            problem, env, _seed(variables), INTERVAL_DUAL, last=i + 1 == scenario.steps
+        )
         for name, value in (*x.items(), *y.items(), *u.items()):
             series.setdefault(name, []).append(_value(value).broadcast_to((batch,)))
         for name in controls:
             invalid |= ~iv.isfinite(_value(u[name]))
         if step is None:
             break
-        centres = {k: Interval(_centre(v)) for k, v in variables.items()}
+        centres = {key: Interval(_centre(v)) for key, v in variables.items()}
+        centres.update({("x", s): Interval(form.c[..., k]) for k, s in enumerate(states)})
         _, _, at_centre = _step(problem, env, centres, INTERVAL, last=False)
-        names = list(variables)
-        x = {}
-        for s, dual in step.items():
-            form = at_centre[s]
-            for j, key in enumerate(names):
-                form = form + dual.grad[..., j] * (variables[key] - centres[key])
-            plain = dual.value
-            x[s] = Interval(np.maximum(plain.lo, form.lo), np.minimum(plain.hi, form.hi))
+        plain = iv.stack([step[s].value for s in states])
+        jacobian = iv.stack([step[s].grad for s in states], axis=-2)  # [B, n, m]
+        offsets = [variables[key] - centres[key] for key in list(variables)[len(states) :]]
+        form = form.step(iv.stack([at_centre[s] for s in states]), jacobian, offsets)
+        tied = form.box()
+        box = Interval(np.maximum(plain.lo, tied.lo), np.minimum(plain.hi, tied.hi))
+        form = form.reset_where(tied.width > 2 * box.width + 1e-300, box)
     signals = {k: iv.stack(v) for k, v in series.items()}
-    for name in surrogate.state:
+    for name in states:
         invalid = invalid | ~iv.isfinite(signals[name]).all(-1)
     return Reach(signals, invalid, active)
+
+
+@dataclass
+class Affine:
+    """x in c + C eps + R for some eps in [-1, 1]^q: c [B, n], C [B, n, q] points, R [B, n] an
+    interval."""
+
+    c: np.ndarray
+    C: np.ndarray
+    R: Interval
+
+    @staticmethod
+    def initial(surrogate: Any, params: Mapping[str, Interval], batch: int) -> Affine:
+        """X_M^0 of each box: the `init` equations by the mean-value form over the parameters'
+        boxes (exact for init equations linear in the parameters)."""
+        names = list(params)
+        seeded = _seed({name: params[name].broadcast_to((batch,)) for name in names})
+        centres = {name: Interval(_centre(params[name].broadcast_to((batch,)))) for name in names}
+        radius = (
+            np.stack(
+                [
+                    iv.up(np.maximum(v.hi - _centre(v), _centre(v) - v.lo))
+                    for v in (params[n].broadcast_to((batch,)) for n in names)
+                ],
+                -1,
+            )
+            if names
+            else np.zeros((batch, 0))
+        )
+        at_centre, grads = [], []
+        for s in surrogate.state:
+            value = iv.Dual.of(evaluate(surrogate.initial[s], seeded, INTERVAL_DUAL), len(names))
+            at_centre.append(Interval.of(evaluate(surrogate.initial[s], centres, INTERVAL)))
+            grads.append(value.grad.broadcast_to((batch, max(len(names), 1))))
+        centre = iv.stack([a.broadcast_to((batch,)) for a in at_centre])
+        jacobian = iv.stack(grads, axis=-2)[..., : len(names)]  # [B, n, q]
+        scaled = jacobian * Interval(radius[:, None, :])
+        c = _centre(centre)
+        C = _centre(scaled) if names else np.zeros((batch, len(surrogate.state), 0))
+        R = (centre - c) + _ball(scaled - C)
+        return Affine(c, C, R)
+
+    def box(self) -> Interval:
+        """The interval hull [B, n]."""
+        spread = iv.up(np.abs(self.C).sum(-1), 2 + self.C.shape[-1])
+        return Interval(self.c) + Interval(-spread, spread) + self.R
+
+    def step(self, at_centre: Interval, jacobian: Interval, offsets: list[Interval]) -> Affine:
+        """F(x) for every x of the form, from F at (c, e^, w^) [B, n] and the interval Jacobian
+        [B, n, m] over the box (columns: the n states, then the other variables, whose offsets
+        from their centres are `offsets`)."""
+        n = self.c.shape[-1]
+        jx = jacobian[..., :n]
+        middle = _centre(jx)
+        product = _matmul(Interval(middle), self.C)  # [B, n, q]
+        C = _centre(product) if self.C.shape[-1] else self.C
+        c = _centre(at_centre)
+        spread = iv.up(np.abs(self.C).sum(-1), 2 + self.C.shape[-1])
+        R = (at_centre - c) + _ball(product - C) + _matvec(jx - middle, Interval(-spread, spread))
+        R = R + _matvec(jx, self.R)
+        for j, offset in enumerate(offsets):
+            R = R + jacobian[..., n + j] * Interval(offset.lo[..., None], offset.hi[..., None])
+        slack = FLOAT_SLACK * (1 + np.abs(c) + np.abs(C).sum(-1))
+        return Affine(c, C, R + Interval(-slack, slack))
+
+    def reset_where(self, mask: np.ndarray, box: Interval) -> Affine:
+        """Boxes where the form is much wider than the plain box (an undecided `if` gives the
+        mean-value form no derivative) start again from the box: c its centre, R the rest, C 0."""
+        rows = np.asarray(mask).any(-1)
+        if not rows.any():
+            return self
+        c = np.where(rows[:, None], _centre(box), self.c)
+        C = np.where(rows[:, None, None], 0.0, self.C)
+        rest = box - c
+        R = Interval(
+            np.where(rows[:, None], rest.lo, self.R.lo), np.where(rows[:, None], rest.hi, self.R.hi)
+        )
+        return Affine(c, C, R)
+
+
+def _ball(m: Interval) -> Interval:
+    """m [B, n, q] times eps in [-1, 1]^q: [-s, s] with s the rows' sums of |m|."""
+    s = iv.up(np.maximum(np.abs(m.lo), np.abs(m.hi)).sum(-1), 2 + m.shape[-1])
+    return Interval(-s, s)
+
+
+def _matmul(a: Interval, b: np.ndarray) -> Interval:
+    """a [B, n, n] times the point matrix b [B, n, q], outward rounded."""
+    out = None
+    for j in range(a.shape[-1]):
+        term = Interval(a.lo[..., j, None], a.hi[..., j, None]) * b[:, None, j, :]
+        out = term if out is None else out + term
+    assert out is not None
+    return out
+
+
+def _matvec(a: Interval, v: Interval) -> Interval:
+    """a [B, n, n] times v [B, n], outward rounded."""
+    out = None
+    for j in range(a.shape[-1]):
+        term = a[..., j] * v[..., j, None]
+        out = term if out is None else out + term
+    assert out is not None
+    return out
 
 
 def _value(x: Any) -> Interval:
@@ -202,7 +321,9 @@ def _seed(variables: Mapping[Any, Interval]) -> dict[Any, iv.Dual]:
 def _centre(x: Interval) -> np.ndarray:
     """A point of each interval: its midpoint (an infinite end: the other end)."""
     mid = x.lo / 2 + x.hi / 2
-    return np.where(np.isfinite(mid), np.clip(mid, x.lo, x.hi), np.where(np.isfinite(x.lo), x.lo, x.hi))
+    return np.where(
+        np.isfinite(mid), np.clip(mid, x.lo, x.hi), np.where(np.isfinite(x.lo), x.lo, x.hi)
+    )
 
 
 def _step(
@@ -241,6 +362,8 @@ def lower_bounds(problem: Problem, traces: Reach) -> np.ndarray:
     shape = next(iter(traces.signals.values())).shape
     out = []
     for spec in problem.specs:
-        rho = robustness_signals(spec.formula, traces.signals, problem.scenario.step, _ALGEBRA, shape)
+        rho = robustness_signals(
+            spec.formula, traces.signals, problem.scenario.step, _ALGEBRA, shape
+        )
         out.append(np.where(traces.invalid, -math.inf, rho[spec.formula].lo[..., 0]))
     return np.stack(out, -1)

@@ -6,7 +6,8 @@ is a parameter's low end) and, under the `episode` perception, the band position
 cluster of every modelled output; each combination of the categorical parameters' options is a
 cube of its own, of equal weight. A box is proved when the lower bound of every spec's robustness
 over its interval traces (cegis.runtime.proof.reach) is above 0. An unproved box is split in two
-at the middle of its widest dimension among those that matter there (the parameters, and the
+(in 2^k pieces while the queue is shorter than a batch) at the middle of its widest dimension
+among those that matter there (the parameters, and the
 positions of the clusters that may have given an error in its traces), unless the rollout from
 its centre already violates phi_M: then no split can prove it. Boxes are taken breadth first,
 so the unproved share falls as fast as the budget allows. The numpy rollouts that look for a
@@ -114,14 +115,14 @@ def dimensions(problem: Problem) -> list[Dimension]:
     return dims
 
 
-def prove(
-    problem: Problem, controller: Mapping[str, float], budget: float, seed: int
-) -> Proof:
+def prove(problem: Problem, controller: Mapping[str, float], budget: float, seed: int) -> Proof:
     """Prove phi_M for `controller` (SI) over X_M^0 and h_M, splitting for `budget` seconds."""
     began = time.monotonic()
     dims = dimensions(problem)
     k = len(problem.specs)
-    combos = list(itertools.product(*(range(len(p.distribution.values)) for p in problem.categorical)))  # type: ignore[union-attr]
+    combos = list(
+        itertools.product(*(range(len(p.distribution.values)) for p in problem.categorical))
+    )  # type: ignore[union-attr]
     queue = [
         Box(np.zeros(len(dims)), np.ones(len(dims)), c, 1 / len(combos), np.full(k, -math.inf))
         for c in combos
@@ -143,21 +144,29 @@ def prove(
         centres = _scenarios(problem, dims, open_boxes, rng, centre=True)
         rho = exact(problem, np.broadcast_to(p, (len(open_boxes), len(p))), centres)
         index = {id(b): j for j, b in enumerate(batch)}
+        # While the queue is short, cut each box into 2^times pieces: a batch costs about the
+        # same for few boxes as for BATCH of them.
+        times = max(1, int(math.log2(max(BATCH / (len(queue) + 2 * len(open_boxes)), 1))) + 1)
         for j, box in enumerate(open_boxes):
             if rho[j].min() < 0:
                 done.append(box)
-                counterexample = counterexample or _counterexample(problem, p, centres.take([j]), rho[j], seed)
+                counterexample = counterexample or _counterexample(
+                    problem, p, centres.take([j]), rho[j], seed
+                )
                 continue
             active = {name: a[index[id(box)]] for name, a in traces.active.items()}
-            split = _split(box, dims, active)
-            (queue.extend(split) if split else done.append(box))
+            pieces = [box]
+            for _ in range(times):
+                halves = [_split(b, dims, active) for b in pieces]
+                if not all(halves):
+                    break
+                pieces = [h for pair in halves for h in pair]
+            (queue.extend(pieces) if len(pieces) > 1 else done.append(box))
     done += queue
     unproved = [b for b in done if not b.proved]
     if unproved and counterexample is None:
         counterexample = _sample(problem, dims, p, unproved, rng, seed)
-    specs = {
-        s.name: float(min(b.bounds[i] for b in done)) for i, s in enumerate(problem.specs)
-    }
+    specs = {s.name: float(min(b.bounds[i] for b in done)) for i, s in enumerate(problem.specs)}
     return Proof(
         proved=not unproved,
         specs=specs,
@@ -221,11 +230,18 @@ def _split(box: Box, dims: list[Dimension], active: Mapping[str, np.ndarray]) ->
 
 
 def _scenarios(
-    problem: Problem, dims: list[Dimension], boxes: list[Box], rng: np.random.Generator, centre: bool
+    problem: Problem,
+    dims: list[Dimension],
+    boxes: list[Box],
+    rng: np.random.Generator,
+    centre: bool,
 ) -> Scenarios:
-    """One adversary scenario per box: at its centre, or uniform inside it; the perception's other
-    choices (priorities, misses, per-step positions under `step`) random, as synthesis draws them."""
-    out = scenario_sets.random(problem, len(boxes), rng, "proof: centre" if centre else "proof: sample")
+    """One adversary scenario per box: at its centre, or uniform inside it; the perception's
+    other choices (priorities, misses, per-step positions under `step`) random, as synthesis
+    draws them."""
+    out = scenario_sets.random(
+        problem, len(boxes), rng, "proof: centre" if centre else "proof: sample"
+    )
     low = np.stack([b.low for b in boxes])
     high = np.stack([b.high for b in boxes])
     u = np.full(low.shape, 0.5) if centre else rng.uniform(size=low.shape)

@@ -145,3 +145,73 @@ def plot_progress(iterations: Sequence[dict[str, Any]], path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_proof(record: dict[str, Any], title: str, path: Path) -> Path:
+    """The boxes of proof.json in two of X_M^0's dimensions: proved ones green, unproved ones red
+    (drawn over them, so a red patch is where some slice along the other dimensions is
+    unproved), the counterexample's start as a black cross. The two dimensions are the ones the
+    unproved boxes were split along most (the first two when every box is proved)."""
+    boxes = record["boxes"]
+    dims = boxes["dimensions"]
+    items = boxes["list"]
+    params = [j for j, d in enumerate(dims) if "position" not in d["name"]] or list(
+        range(len(dims))
+    )
+    unproved = [b for b in items if not b["proved"]]
+    if len(params) > 2 and unproved:
+
+        def spread(j: int) -> float:
+            span = dims[j]["high"] - dims[j]["low"]
+            return float(np.mean([(b["high"][j] - b["low"][j]) / span for b in unproved]))
+
+        params = sorted(params[:], key=spread)[:2]
+        params.sort()
+    shown = params[:2]
+    fig, ax = plt.subplots(figsize=(6.5, 5.0))
+    for proved, colour in ((True, "tab:green"), (False, "tab:red")):
+        for b in items:
+            if b["proved"] != proved:
+                continue
+            x0, x1 = b["low"][shown[0]], b["high"][shown[0]]
+            if len(shown) > 1:
+                y0, y1 = b["low"][shown[1]], b["high"][shown[1]]
+            else:
+                y0, y1 = 0.0, 1.0
+            ax.add_patch(
+                plt.Rectangle(
+                    (x0, y0),
+                    x1 - x0,
+                    y1 - y0,
+                    facecolor=colour,
+                    edgecolor="white",
+                    lw=0.3,
+                    alpha=0.55 if proved else 0.8,
+                )
+            )
+    example = record.get("counterexample")
+    names = [dims[j]["name"] for j in shown]
+    if example is not None and all(n in example["params"] for n in names):
+        point = [example["params"][n] for n in names] + ([0.5] if len(shown) == 1 else [])
+        ax.plot(*point[:2], marker="x", color="black", ms=10, mew=2, label="counterexample")
+        ax.legend(loc="upper right", fontsize=8)
+    label = [
+        f"{dims[j]['name']} [{dims[j]['unit']}]" if dims[j]["unit"] else dims[j]["name"]
+        for j in shown
+    ]
+    ax.set_xlim(dims[shown[0]]["low"], dims[shown[0]]["high"])
+    ax.set_xlabel(label[0])
+    if len(shown) > 1:
+        ax.set_ylim(dims[shown[1]]["low"], dims[shown[1]]["high"])
+        ax.set_ylabel(label[1])
+    share = 100 * record["unproved_share"]
+    status = "proved" if record["status"] == "proved" else f"not proved: {share:.3g}% unproved"
+    ax.set_title(
+        f"{title}\n{status} ({boxes['proved']} boxes proved, green; {boxes['unproved']} "
+        f"unproved, red), {record['perception']} perception",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
