@@ -147,6 +147,16 @@ def reach(
     box (`Affine.step`). The first form keeps what plain intervals lose: a contracting loop
     contracts the set along C (for a linear system the form is exact up to rounding), and the
     initial states that share a parameter stay tied."""
+    with np.errstate(all="ignore"):  # inf - inf and the like: the whole line, no warning
+        return _reach(problem, controller, params, position)
+
+
+def _reach(
+    problem: Problem,
+    controller: Mapping[str, float],
+    params: Mapping[str, Interval],
+    position: Mapping[str, Interval],
+) -> Reach:
     scenario = problem.scenario
     surrogate = scenario.surrogate
     states = surrogate.state
