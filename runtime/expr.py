@@ -199,9 +199,9 @@ INTERVAL_DUAL = Backend(
         "power": iv.dual_power,
         "compare": iv.dual_compare,
         "where": iv.dual_where,
-        "logical_and": iv.logical_and,
-        "logical_or": iv.logical_or,
-        "logical_not": iv.logical_not,
+        "logical_and": iv.dual_logical(iv.logical_and),
+        "logical_or": iv.dual_logical(iv.logical_or),
+        "logical_not": iv.dual_logical(iv.logical_not),
         "isfinite": iv.dual_isfinite,
     }
 )

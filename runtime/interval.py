@@ -28,25 +28,27 @@ import numpy as np
 Bound = np.ndarray
 
 
-def _step(x: np.ndarray, ulps: int) -> np.ndarray:
-    """At least `ulps` units in the last place of x (>= the smallest subnormal times ulps): for
-    a normal x, |x| * 2^-52 is one to two units. Infinite x gives a finite step, so an infinite
-    bound stays infinite (inf - 1e300 == inf)."""
-    return np.minimum(np.abs(x) * (ulps * 2.0**-52), 1e300) + ulps * 5e-324
+def _step(x: np.ndarray, ulps: int, tiny: bool) -> np.ndarray:
+    """At least `ulps` units in the last place of x: for a normal x, |x| * 2^-52 is one to two
+    units; `tiny` adds the smallest subnormal (for a product or a quotient, which may underflow;
+    a sum or difference is exact in the subnormal range, so 0 stays 0). Infinite x gives a finite
+    step, so an infinite bound stays infinite (inf - 1e300 == inf)."""
+    step = np.minimum(np.abs(x) * (ulps * 2.0**-52), 1e300)
+    return step + ulps * 5e-324 if tiny else step
 
 
-def down(x: Any, ulps: int = 1) -> Bound:
+def down(x: Any, ulps: int = 1, tiny: bool = True) -> Bound:
     """A float at least `ulps` units in the last place below x (as far as numpy.nextafter
-    `ulps` times, or farther); infinities stay, NaN stays NaN (an Interval makes it the line).
-    Cheaper than nextafter, which dominated the cost of a proof."""
+    `ulps` times, or farther; see `_step` for `tiny`); infinities stay, NaN stays NaN (an
+    Interval makes it the line). Cheaper than nextafter, which dominated the cost of a proof."""
     x = np.asarray(x, dtype=float)
-    return x - _step(x, ulps)
+    return x - _step(x, ulps, tiny)
 
 
-def up(x: Any, ulps: int = 1) -> Bound:
+def up(x: Any, ulps: int = 1, tiny: bool = True) -> Bound:
     """A float at least `ulps` units in the last place above x (see `down`)."""
     x = np.asarray(x, dtype=float)
-    return x + _step(x, ulps)
+    return x + _step(x, ulps, tiny)
 
 
 class Interval:
@@ -101,13 +103,13 @@ class Interval:
 
     def __add__(self, other: Any) -> Interval:
         o = Interval.of(other)
-        return Interval(down(self.lo + o.lo), up(self.hi + o.hi))
+        return Interval(down(self.lo + o.lo, tiny=False), up(self.hi + o.hi, tiny=False))
 
     __radd__ = __add__
 
     def __sub__(self, other: Any) -> Interval:
         o = Interval.of(other)
-        return Interval(down(self.lo - o.hi), up(self.hi - o.lo))
+        return Interval(down(self.lo - o.hi, tiny=False), up(self.hi - o.lo, tiny=False))
 
     def __rsub__(self, other: Any) -> Interval:
         return Interval.of(other) - self
@@ -116,7 +118,11 @@ class Interval:
         o = Interval.of(other)
         with np.errstate(invalid="ignore", over="ignore"):
             products = (self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi)
-        return _hull_of(products, 1)
+        out = _hull_of(products, 1)
+        zero = ((self.lo == 0) & (self.hi == 0)) | ((o.lo == 0) & (o.hi == 0))
+        if zero.any():  # a product with an exact 0 is exactly 0 (and 0 * inf is 0 here too)
+            out = Interval(np.where(zero, 0.0, out.lo), np.where(zero, 0.0, out.hi))
+        return out
 
     __rmul__ = __mul__
 
@@ -535,27 +541,71 @@ def dual_hypot(a: Any, b: Any) -> Dual:
 
 
 def dual_power(base: Any, exponent: Any) -> Dual:
-    """base ^ n for a constant exponent n."""
+    """base ^ n for a constant exponent n: derivative n base^(n-1) (for an integer n; else
+    n base^n / base, as n - 1 may not be a float)."""
     base = Dual.of(base)
     n = Interval.of(exponent.value if isinstance(exponent, Dual) else exponent)
     value = power(base.value, n)
-    return _chain(base, value, n * power(base.value, n - 1.0))
+    if n.lo.ndim == 0 and n.lo == n.hi and float(n.lo).is_integer():
+        slope = n * power(base.value, float(n.lo) - 1.0)
+    else:
+        slope = n * value / base.value
+    return _chain(base, value, slope)
 
 
 def _values(*args: Any) -> tuple[Any, ...]:
     return tuple(a.value if isinstance(a, Dual) else a for a in args)
 
 
+class Condition(Interval):
+    """A boolean interval of the derivative backend that knows which variables it reads
+    (`reads` [..., m]: the columns where a compared operand's derivative is not 0), so that an
+    undecided `if` takes the derivative away only along them."""
+
+    __slots__ = ("reads",)
+
+    def __init__(self, truth: Interval, reads: Bound) -> None:
+        super().__init__(truth.lo, truth.hi)
+        self.reads = reads
+
+
+def _reads(*args: Any) -> Bound | None:
+    """The columns the arguments' values depend on (None: none is a Dual or a Condition)."""
+    out = None
+    for a in args:
+        if isinstance(a, Condition):
+            part = a.reads
+        elif isinstance(a, Dual):
+            part = (a.grad.lo != 0) | (a.grad.hi != 0)
+        else:
+            continue
+        out = part if out is None else out | part
+    return out
+
+
+def _condition(truth: Interval, reads: Bound | None) -> Interval:
+    return truth if reads is None else Condition(truth, reads)
+
+
 def dual_compare(op: str, a: Any, b: Any) -> Interval:
-    return compare(op, *_values(a, b))
+    return _condition(compare(op, *_values(a, b)), _reads(a, b))
+
+
+def dual_logical(fn: Any) -> Any:
+    """`and`, `or`, `not` of conditions: the columns read are those of every operand."""
+    return lambda *args: _condition(fn(*args), _reads(*args))
 
 
 def dual_where(c: Any, a: Any, b: Any) -> Dual:
-    """a or b where c is decided; where it is not, the hull and no derivative (a jump)."""
-    certain, possible = truth(c.value if isinstance(c, Dual) else c)
+    """a or b where c is decided; where it is not, the hull and no derivative (a jump) along
+    the variables the condition reads (every variable if it is not known)."""
+    certain, possible = truth(c)
     a, b = Dual.of(a), Dual.of(b)
     out = _kink(a, b, certain, ~possible, where(c, a.value, b.value))
-    return _top_grad(out, possible & ~certain)
+    undecided = np.asarray(possible & ~certain)[..., None]
+    if isinstance(c, Condition):
+        undecided = undecided & c.reads
+    return Dual(out.value, _top_where(out.grad, undecided))
 
 
 def dual_isfinite(x: Any) -> Bound:

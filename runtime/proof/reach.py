@@ -36,7 +36,13 @@ from cegis.runtime.interval import Interval
 from cegis.runtime.mtl.interval_algebra import IntervalAlgebra
 from cegis.runtime.mtl.semantics import robustness_signals
 from cegis.runtime.surrogate.error_model import Box, Linear, OutputModel
-from cegis.runtime.surrogate.rollout import apply_law, control_names, integrate
+from cegis.runtime.surrogate.rollout import (
+    RK4_SUBSTEPS,
+    _compiled_dynamics,
+    apply_law,
+    control_names,
+    integrate,
+)
 from cegis.runtime.synthesis.problem import Problem
 
 _ALGEBRA = IntervalAlgebra()
@@ -184,9 +190,8 @@ def _reach(
             **{("e", k): v for k, v in errors.items()},
             **{("w", s): v for s, v in w.items()},
         }
-        y, u, step = _step(
-            problem, env, _seed(variables), INTERVAL_DUAL, last=i + 1 == scenario.steps
-        )
+        seeded = _seed(variables)
+        y, u, step = _step(problem, env, seeded, INTERVAL_DUAL, last=i + 1 == scenario.steps)
         for name, value in (*x.items(), *y.items(), *u.items()):
             series.setdefault(name, []).append(_value(value).broadcast_to((batch,)))
         for name in controls:
@@ -198,6 +203,7 @@ def _reach(
         _, _, at_centre = _step(problem, env, centres, INTERVAL, last=False)
         plain = iv.stack([step[s].value for s in states])
         jacobian = iv.stack([step[s].grad for s in states], axis=-2)  # [B, n, m]
+        plain = _guarded(problem, env, variables, plain, _jumps(problem, env, seeded))
         offsets = [variables[key] - centres[key] for key in list(variables)[len(states) :]]
         form = form.step(iv.stack([at_centre[s] for s in states]), jacobian, offsets)
         tied = form.box()
@@ -313,6 +319,46 @@ def _matvec(a: Interval, v: Interval) -> Interval:
     return out
 
 
+def _jumps(problem: Problem, env: Mapping[str, Any], seeded: Mapping[Any, iv.Dual]) -> np.ndarray:
+    """[B, n]: the states along which the law or the dynamics may jump at the step's start (an
+    undecided `if` reads them there: its derivative is not finite along them)."""
+    scenario = problem.scenario
+    states = scenario.surrogate.state
+    n = len(states)
+    x, _, u, scope = _act(problem, env, seeded, INTERVAL_DUAL)
+    w = {s: seeded[("w", s)] for s in problem.disturbance}
+    held, rhs = _compiled_dynamics(tuple(scenario.surrogate.dynamics), frozenset(x), INTERVAL_DUAL)
+    base = {**scope, **{name: f(scope) for name, f in held}, **x}
+    jumps = None
+    for value in (*u.values(), *(f(base) for _, f in rhs), *w.values()):
+        grad = iv.Dual.of(value).grad
+        bad = ~(np.isfinite(grad.lo) & np.isfinite(grad.hi))[..., :n]
+        jumps = bad if jumps is None else jumps | bad
+    assert jumps is not None
+    return jumps
+
+
+def _guarded(
+    problem: Problem,
+    env: Mapping[str, Any],
+    variables: Mapping[Any, Interval],
+    plain: Interval,
+    jumps: np.ndarray,
+) -> Interval:
+    """The plain step, intersected with the step sliced along each state it may jump along
+    (`_sliced`), in the boxes where it may."""
+    states = problem.scenario.surrogate.state
+    if not jumps.any():
+        return plain
+    lo, hi = plain.lo.copy(), plain.hi.copy()
+    for k, state in enumerate(states):
+        rows = np.flatnonzero(jumps[:, k])
+        if rows.size:
+            sliced = _sliced(problem, env, variables, rows, state)
+            lo[rows], hi[rows] = np.maximum(lo[rows], sliced.lo), np.minimum(hi[rows], sliced.hi)
+    return Interval(lo, hi)
+
+
 def _value(x: Any) -> Interval:
     return x.value if isinstance(x, iv.Dual) else Interval.of(x)
 
@@ -346,6 +392,18 @@ def _step(
     """y(i), u(i) and x(i+1) (None at the last sample) from the state, the perception errors
     and the disturbances in `variables` (keys ("x", state), ("e", output), ("w", state))."""
     scenario = problem.scenario
+    x, y, u, scope = _act(problem, env, variables, backend)
+    if last:
+        return y, u, None
+    w = {s: variables[("w", s)] for s in problem.disturbance} or None
+    return y, u, integrate(scenario.surrogate.dynamics, x, scope, scenario.step, backend, w)
+
+
+def _act(
+    problem: Problem, env: Mapping[str, Any], variables: Mapping[Any, Any], backend: Any
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """The state, y(i) = nominal + e, u(i) = pi(p, y(i)), and the scope the dynamics read."""
+    scenario = problem.scenario
     x = {s: variables[("x", s)] for s in scenario.surrogate.state}
     y = {}
     for relation in scenario.surrogate.perceive:
@@ -355,10 +413,57 @@ def _step(
         y[relation.output] = value
     scope = {**env, **y}
     u = apply_law(scenario.controller, scope, backend)
-    if last:
-        return y, u, None
+    return x, y, u, scope
+
+
+#: An undecided `if` that reads a state (the law's threshold on d_hat, a `v > 0` stop in the
+#: dynamics) gives the step no derivative along it; the plain step is then evaluated on this many
+#: slices of the box along that state, and each RK4 substep again on as many slices of its
+#: result, hulled: a slice on one side of the threshold takes one branch only.
+SLICES = 4
+
+
+def _sliced(
+    problem: Problem,
+    env: Mapping[str, Any],
+    variables: Mapping[Any, Interval],
+    rows: np.ndarray,
+    state: str,
+) -> Interval:
+    """x(i+1) [len(rows), n] of the boxes `rows`, sliced along `state` (see SLICES)."""
+    scenario = problem.scenario
+    names = scenario.surrogate.state
+    env = {k: v[rows] if isinstance(v, Interval) else v for k, v in env.items()}
+    variables = {k: v[rows] for k, v in variables.items()}
     w = {s: variables[("w", s)] for s in problem.disturbance} or None
-    return y, u, integrate(scenario.surrogate.dynamics, x, scope, scenario.step, backend, w)
+    h = scenario.step / RK4_SUBSTEPS
+    out = None
+    for piece in _slices(variables[("x", state)]):
+        x, _, _, scope = _act(problem, env, {**variables, ("x", state): piece}, INTERVAL)
+        for _ in range(RK4_SUBSTEPS):
+            parts = [
+                integrate(scenario.surrogate.dynamics, {**x, state: p}, scope, h, INTERVAL, w, 1)
+                for p in _slices(x[state])
+            ]
+            x = {s: _hull_all([part[s] for part in parts]) for s in names}
+        box = iv.stack([x[s] for s in names])
+        out = box if out is None else iv.hull(out, box)
+    assert out is not None
+    return out
+
+
+def _slices(x: Interval) -> list[Interval]:
+    """x cut into SLICES equal pieces (their ends rounded outward, so they cover x)."""
+    edges = [x.lo + (x.hi - x.lo) * (k / SLICES) for k in range(SLICES + 1)]
+    edges[0], edges[-1] = x.lo, x.hi
+    return [Interval(iv.down(edges[k]), iv.up(edges[k + 1])) for k in range(SLICES)]
+
+
+def _hull_all(parts: list[Interval]) -> Interval:
+    out = parts[0]
+    for part in parts[1:]:
+        out = iv.hull(out, part)
+    return out
 
 
 @cache

@@ -56,6 +56,7 @@ def test_lane_bounds_hold_every_sampled_rollout():
     assert np.all(lowest[3] - bounds[3] < 0.02)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("perception", ["step", "episode"])
 def test_lane_bounds_hold_with_a_five_cluster_model(perception):
     scenario = load(ROOT / "scenarios" / "lane.scn")
@@ -73,6 +74,7 @@ def test_toy_bounds_hold_with_a_band_and_the_worst_disturbance(perception):
     assert np.all(np.isfinite(bounds))
 
 
+@pytest.mark.slow
 def test_braking_bounds_hold_every_sampled_rollout():
     scenario = load(ROOT / "scenarios" / "braking.scn")
     problem = compile_problem(scenario, None, scenario.synthesize)
