@@ -8,8 +8,9 @@ cube of its own, of equal weight. A box is proved when the lower bound of every 
 over its interval traces (cegis.runtime.proof.reach) is above 0. An unproved box is split in two
 (in 2^k pieces while the queue is shorter than a batch) at the middle of its widest dimension
 among those that matter there (the parameters, and the
-positions of the clusters that may have given an error in its traces), unless the rollout from
-its centre already violates phi_M: then no split can prove it. Boxes are taken breadth first,
+positions of the clusters that may have given an error in its traces); the first centre whose
+rollout violates phi_M is the counterexample, and splitting goes on, so that the unproved share
+approaches the share that violates. Boxes are taken breadth first,
 so the unproved share falls as fast as the budget allows. The numpy rollouts that look for a
 counterexample (at the boxes' centres, then `SAMPLES` points inside the unproved boxes drawn by
 volume) are the exact robustness synthesis uses (cegis.runtime.synthesis.closed_loop.exact).
@@ -148,12 +149,8 @@ def prove(problem: Problem, controller: Mapping[str, float], budget: float, seed
         # same for few boxes as for BATCH of them.
         times = max(1, int(math.log2(max(BATCH / (len(queue) + 2 * len(open_boxes)), 1))) + 1)
         for j, box in enumerate(open_boxes):
-            if rho[j].min() < 0:
-                done.append(box)
-                counterexample = counterexample or _counterexample(
-                    problem, p, centres.take([j]), rho[j], seed
-                )
-                continue
+            if rho[j].min() < 0 and counterexample is None:
+                counterexample = _counterexample(problem, p, centres.take([j]), rho[j], seed)
             active = {name: a[index[id(box)]] for name, a in traces.active.items()}
             pieces = [box]
             for _ in range(times):

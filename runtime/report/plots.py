@@ -15,6 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
 
 from cegis.runtime.expr import Call, Name, Num, Unary  # noqa: E402
 from cegis.runtime.mtl.formula import Always, Predicate, Spec, children  # noqa: E402
@@ -169,26 +170,19 @@ def plot_proof(record: dict[str, Any], title: str, path: Path) -> Path:
         params.sort()
     shown = params[:2]
     fig, ax = plt.subplots(figsize=(6.5, 5.0))
+    edge = "white" if len(items) <= 400 else "none"  # many thin boxes: edges would hide them
     for proved, colour in ((True, "tab:green"), (False, "tab:red")):
+        patches = []
         for b in items:
             if b["proved"] != proved:
                 continue
             x0, x1 = b["low"][shown[0]], b["high"][shown[0]]
-            if len(shown) > 1:
-                y0, y1 = b["low"][shown[1]], b["high"][shown[1]]
-            else:
-                y0, y1 = 0.0, 1.0
-            ax.add_patch(
-                plt.Rectangle(
-                    (x0, y0),
-                    x1 - x0,
-                    y1 - y0,
-                    facecolor=colour,
-                    edgecolor="white",
-                    lw=0.3,
-                    alpha=0.55 if proved else 0.8,
-                )
-            )
+            y0, y1 = (b["low"][shown[1]], b["high"][shown[1]]) if len(shown) > 1 else (0.0, 1.0)
+            patches.append(plt.Rectangle((x0, y0), x1 - x0, y1 - y0))
+        alpha = 0.55 if proved else 0.8
+        ax.add_collection(
+            PatchCollection(patches, facecolor=colour, edgecolor=edge, lw=0.3, alpha=alpha)
+        )
     example = record.get("counterexample")
     names = [dims[j]["name"] for j in shown]
     if example is not None and all(n in example["params"] for n in names):
@@ -204,6 +198,9 @@ def plot_proof(record: dict[str, Any], title: str, path: Path) -> Path:
     if len(shown) > 1:
         ax.set_ylim(dims[shown[1]]["low"], dims[shown[1]]["high"])
         ax.set_ylabel(label[1])
+    else:
+        ax.set_ylim(0, 1)
+        ax.set_yticks([])
     share = 100 * record["unproved_share"]
     status = "proved" if record["status"] == "proved" else f"not proved: {share:.3g}% unproved"
     ax.set_title(

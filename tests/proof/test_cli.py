@@ -1,0 +1,81 @@
+"""`cegis prove`: proof.json with exactly the issue's fields, the boxes' plot; exit 0 proved,
+1 not proved, 2 bad input (one line)."""
+
+import json
+
+import pytest
+from synth_helpers import HERE as SYNTH
+from synth_helpers import band
+
+from cegis.cli import main
+
+TOY = str(SYNTH / "toy.scn")
+FIELDS = {"status", "lower_bound", "unproved_share", "boxes", "perception", "time_s"}
+
+
+def _record(out):
+    return json.loads((out / "proof.json").read_text())
+
+
+def test_a_proved_controller_exits_0_with_every_field(tmp_path, capsys):
+    model = tmp_path / "model.json"
+    band("x_hat", -0.05, 0.05).save(model)
+    out = tmp_path / "proof"
+    code = main(
+        ["prove", TOY, "--controller", "p1=-3,p2=0", "--model", str(model), "--out", str(out)]
+    )
+    assert code == 0
+    record = _record(out)
+    assert set(record) == FIELDS
+    assert record["status"] == "proved" and record["unproved_share"] == 0
+    assert record["perception"] == "episode"
+    assert record["lower_bound"]["overall"] > 0
+    assert set(record["lower_bound"]["specs"]) == {"stays", "settles"}
+    assert record["boxes"]["unproved"] == 0 and record["boxes"]["proved"] >= 1
+    assert record["boxes"]["dimensions"][0] == {"name": "x0", "unit": "m", "low": -0.6, "high": 0.6}
+    assert (out / "proof.png").stat().st_size > 10_000
+    assert "proved" in capsys.readouterr().out
+
+
+def test_a_violated_controller_exits_1_with_a_counterexample(tmp_path, capsys):
+    out = tmp_path / "proof"
+    code = main(
+        [
+            "prove",
+            TOY,
+            "--controller",
+            "p1=1",
+            "--perception",
+            "step",
+            "--budget",
+            "3",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 1
+    record = _record(out)
+    assert set(record) == FIELDS | {"counterexample"}
+    assert record["status"] == "not_proved" and record["perception"] == "step"
+    assert 0 < record["unproved_share"] <= 1
+    assert record["lower_bound"]["overall"] < 0
+    example = record["counterexample"]
+    assert example["robustness"][example["spec"]] < 0
+    assert -0.6 <= example["params"]["x0"] <= 0.6
+    assert "counterexample" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--controller", "p9=1"],
+        ["--controller", "p1=-3", "--budget", "0"],
+        ["--controller", "p1=-3", "--budget", "nan"],
+        ["--controller", "p1=-3", "--model", "missing.json"],
+        ["--controller", "p1=-3", "--perception", "sometimes"],
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra):
+    assert main(["prove", TOY, *extra, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
