@@ -30,6 +30,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--max-iterations", type=int, help="cap on the loop's iterations (default: 10)"
     )
+    parser.add_argument(
+        "--prove",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="after a success, prove phi_M on the surrogate for the final controller against "
+        "the model it was synthesized for (cegis prove), splitting for SECONDS; writes "
+        "DIR/proof.json and DIR/proof.png (default 0: no proof)",
+    )
     add_execution_arguments(parser)
 
 
@@ -45,6 +54,8 @@ def run(args: argparse.Namespace) -> int:
     cap = 10 if args.max_iterations is None else args.max_iterations
     if cap < 1:
         raise CegisError(f"--max-iterations must be at least 1, got {cap}")
+    if not (args.prove >= 0 and args.prove < float("inf")):
+        raise CegisError(f"--prove must be a number of seconds >= 0, not {args.prove:g}")
     stamp = time.strftime("%Y%m%d-%H%M%S")
     out = Path(args.out or f"runs/{scenario.name}-{stamp}")
     execution = Execution(args.executor, args.workers, args.scheduler)
@@ -58,8 +69,24 @@ def run(args: argparse.Namespace) -> int:
         f"{result['counterexamples']} counterexamples"
     )
     print(f"wrote {out / 'result.json'}, {report}")
+    if result["status"] == "success" and args.prove > 0:
+        prove_final(scenario, out, result, args.prove)
     sys.stdout.flush()
     return EXIT[result["status"]]
+
+
+def prove_final(scenario: Any, out: Path, result: dict[str, Any], budget: float) -> dict[str, Any]:
+    """`cegis prove` on a successful run's final controller, against the model of the iteration
+    before the last (the one it was synthesized for; E = {0} after one iteration)."""
+    from cegis.commands.prove import prove_and_write
+    from cegis.runtime.surrogate.error_model import load as load_model
+
+    last = len(result["iterations"])
+    path = out / f"iter-{last - 1:02d}" / "model.json"
+    model = load_model(path) if last > 1 else None
+    declared = result["iterations"][-1]["controller"]
+    controller = {p.name: declared[p.name] * p.scale for p in scenario.controller.params}
+    return prove_and_write(scenario, model, controller, None, budget, out)
 
 
 def _load(path: str) -> Any:

@@ -55,10 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from cegis.commands.values import parse_controller
     from cegis.lang import load
-    from cegis.runtime.proof.search import prove
-    from cegis.runtime.report.plots import plot_proof
     from cegis.runtime.surrogate.error_model import load as load_model
-    from cegis.runtime.synthesis.problem import compile_problem
 
     if not Path(args.scenario).is_file():
         raise CegisError(f"{args.scenario}: no such scenario file")
@@ -70,21 +67,39 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario)
     model = load_model(args.model) if args.model else None
     controller = parse_controller(scenario, [args.controller])
+    record = prove_and_write(scenario, model, controller, args.perception, args.budget, out)
+    return 0 if record["status"] == "proved" else 1
+
+
+def prove_and_write(
+    scenario: Any,
+    model: Any,
+    controller: dict[str, float],
+    perception: str | None,
+    budget: float,
+    out: Path,
+) -> dict[str, Any]:
+    """Prove phi_M for `controller` (SI) against `model` (None: E = {0}) under `perception`
+    (None: the scenario's), write out/proof.json and out/proof.png, print the answer; returns
+    the proof.json record. What `cegis prove` and `cegis check --prove` run."""
+    from cegis.runtime.proof.search import prove
+    from cegis.runtime.report.plots import plot_proof
+    from cegis.runtime.synthesis.problem import compile_problem
+
     settings = scenario.synthesize
-    if args.perception:
-        settings = dataclasses.replace(settings, perception=args.perception)
+    if perception:
+        settings = dataclasses.replace(settings, perception=perception)
     problem = compile_problem(scenario, model, settings)
-    proof = prove(problem, controller, args.budget, settings.seed)
+    proof = prove(problem, controller, budget, settings.seed)
     record = proof.to_json(problem)
     write_json(out / "proof.json", record)
-    plot_proof(
-        record, f"{scenario.name}: {_controller(record, scenario, controller)}", out / "proof.png"
-    )
+    title = f"{scenario.name}: {_controller(scenario, controller)}"
+    plot_proof(record, title, out / "proof.png")
     _print(record, out)
-    return 0 if proof.proved else 1
+    return record
 
 
-def _controller(record: dict[str, Any], scenario: Any, controller: dict[str, float]) -> str:
+def _controller(scenario: Any, controller: dict[str, float]) -> str:
     params = {p.name: p for p in scenario.controller.params}
     return ", ".join(f"{k} = {v / params[k].scale:.4g}" for k, v in controller.items())
 

@@ -79,3 +79,27 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra):
     assert main(["prove", TOY, *extra, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_check_proves_the_final_controller_against_the_model_it_was_synthesized_for(tmp_path):
+    """After a success in iteration 2, `check --prove` proves iteration 2's controller against
+    iter-01/model.json; a band too wide to settle inside is not proved."""
+    from synth_helpers import toy
+
+    from cegis.commands.check import prove_final
+
+    scenario = toy()
+    result = {
+        "iterations": [{"controller": {"p1": -1, "p2": 0.5}}, {"controller": {"p1": -3, "p2": 0}}]
+    }
+    (tmp_path / "iter-01").mkdir()
+    band("x_hat", -0.05, 0.05).save(tmp_path / "iter-01" / "model.json")
+    assert prove_final(scenario, tmp_path, result, 20.0)["status"] == "proved"
+    assert _record(tmp_path)["status"] == "proved"
+    band("x_hat", -0.3, 0.3).save(tmp_path / "iter-01" / "model.json")
+    assert prove_final(scenario, tmp_path, result, 3.0)["status"] == "not_proved"
+
+
+def test_check_refuses_a_negative_proof_budget(capsys):
+    assert main(["check", TOY, "--prove", "-1"]) == 2
+    assert "--prove" in capsys.readouterr().err

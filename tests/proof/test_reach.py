@@ -86,7 +86,7 @@ def test_a_linear_system_matches_its_closed_form_reachable_set():
     x(i+1) = A x(i) with A = [[1 - p1 h^2/2, h - p2 h^2/2], [-p1 h, 1 - p2 h]], and the box
     X0 = [0.2, 0.6] x [-0.3, 0.1] reaches A^i X0, whose hull is A^i c +- |A^i| r. The proof's
     intervals hold it and are at most 1e-6 wider (relative) at every sample, for a damped and
-    an oscillating loop; plain interval arithmetic is 16 to 270 times wider by the end."""
+    an oscillating loop (the mean-value form on boxes alone ends 16 to 270 times wider)."""
     scenario = load(HERE / "linear.scn")
     problem = compile_problem(scenario, None, scenario.synthesize)
     dims = dimensions(problem)
