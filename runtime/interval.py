@@ -415,10 +415,6 @@ class Dual:
         value = Interval.of(x)
         return Dual(value, Interval(np.zeros((*value.shape, max(m, 1)))))
 
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return self.value.shape
-
     def _scaled(self, factor: Interval) -> Interval:
         """grad * factor, the factor broadcast over the derivative's columns."""
         return self.grad * Interval(factor.lo[..., None], factor.hi[..., None])

@@ -62,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     options = CheckOptions(first_seed, cap, execution, args.resume)
     table = _Table(scenario)
     result = check(scenario, out, options, table)
+    if result["status"] == "success" and args.prove > 0:
+        prove_final(scenario, out, result, args.prove)
     report = write_report(out)
     print(
         f"{result['status']} ({result['reason']}) after {len(result['iterations'])} "
@@ -69,15 +71,14 @@ def run(args: argparse.Namespace) -> int:
         f"{result['counterexamples']} counterexamples"
     )
     print(f"wrote {out / 'result.json'}, {report}")
-    if result["status"] == "success" and args.prove > 0:
-        prove_final(scenario, out, result, args.prove)
     sys.stdout.flush()
     return EXIT[result["status"]]
 
 
 def prove_final(scenario: Any, out: Path, result: dict[str, Any], budget: float) -> dict[str, Any]:
     """`cegis prove` on a successful run's final controller, against the model of the iteration
-    before the last (the one it was synthesized for; E = {0} after one iteration)."""
+    before the last (the one it was synthesized for; E = {0} after one iteration); the report
+    shows its boxes."""
     from cegis.commands.prove import prove_and_write
     from cegis.runtime.surrogate.error_model import load as load_model
 

@@ -78,7 +78,6 @@ class Proof:
     dimensions: list[Dimension]
     perception: str
     time_s: float
-    seed: int
     counterexample: dict[str, Any] | None
 
     @property
@@ -109,6 +108,8 @@ class Proof:
 
 
 def dimensions(problem: Problem) -> list[Dimension]:
+    """The split dimensions: the continuous parameters of X_M^0, then under `episode` the band
+    position of every cluster of every modelled output."""
     dims = [Dimension("param", p.name) for p in problem.continuous]
     if problem.settings.perception == "episode":
         for name, model in problem.models.items():
@@ -172,7 +173,6 @@ def prove(problem: Problem, controller: Mapping[str, float], budget: float, seed
         dimensions=dims,
         perception=problem.settings.perception,
         time_s=time.monotonic() - began,
-        seed=seed,
         counterexample=counterexample,
     )
 

@@ -65,6 +65,13 @@ def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
                 images.append((title, plot_traces(scenario, traces, title, plots / f"{label}.png")))
             if first is last:
                 break
+    proof = read_json(root / "proof.json")
+    if proof is not None and (root / "proof.png").is_file():
+        share = (
+            f", {100 * proof['unproved_share']:.3g}% unproved" if proof["unproved_share"] else ""
+        )
+        title = f"Proof on the surrogate (cegis prove): {proof['status'].replace('_', ' ')}{share}"
+        images.append((title, root / "proof.png"))
     model_images = _model_images(root, scenario, iterations, plots)
     page = _page(root, result, scenario, images, model_images)
     path = root / REPORT
