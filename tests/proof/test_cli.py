@@ -103,3 +103,28 @@ def test_check_proves_the_final_controller_against_the_model_it_was_synthesized_
 def test_check_refuses_a_negative_proof_budget(capsys):
     assert main(["check", TOY, "--prove", "-1"]) == 2
     assert "--prove" in capsys.readouterr().err
+
+
+def test_the_report_of_a_run_shows_its_proof(tmp_path):
+    """A run folder with proof.json and proof.png: report.html has the proof's section."""
+    from cegis.runtime.report.html import write_report
+
+    out = tmp_path / "proof"
+    main(["prove", TOY, "--controller", "p1=-3", "--budget", "5", "--out", str(out)])
+    result = {
+        "name": "toy_line",
+        "status": "success",
+        "reason": "no_counterexample",
+        "iterations": [],
+        "simulations": 0,
+        "counterexamples": 0,
+        "controller": {"p1": -3.0, "p2": 0.5},
+        "controller_units": {"p1": "1/m", "p2": ""},
+        "scenario": str(SYNTH / "toy.scn"),
+        "scenario_sha256": "0" * 64,
+        "seed": 0,
+        "max_iterations": 10,
+    }
+    (out / "result.json").write_text(json.dumps(result))
+    page = write_report(out).read_text()
+    assert "Proof on the surrogate (cegis prove): proved" in page
