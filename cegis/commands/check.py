@@ -31,17 +31,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--max-iterations", type=int, help="cap on the loop's iterations (default: 10)"
     )
+    parser.add_argument(
+        "--prove",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="after a success, prove phi_M on the surrogate for the final controller against "
+        "the model it was synthesized for (cegis prove), splitting for SECONDS; writes "
+        "DIR/proof.json and DIR/proof.png (default 0: no proof)",
+    )
     add_execution_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from cegis.api.loop import check
-    from cegis.runtime.report.html import REPORT
+    from cegis.runtime.report.html import REPORT, write_report
 
     scenario = _load(args.scenario)
     if args.resume and not args.out:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
     cap = 10 if args.max_iterations is None else args.max_iterations
+    if not (args.prove >= 0 and args.prove < float("inf")):
+        raise CegisError(f"--prove must be a number of seconds >= 0, not {args.prove:g}")
     result = check(
         scenario,
         seed=0 if args.seed is None else args.seed,
@@ -51,8 +62,12 @@ def run(args: argparse.Namespace) -> int:
         executor=args.executor,
         scheduler=args.scheduler,
         resume=args.resume,
+        report=False,
         on_phase=_Table(scenario),
     )
+    if result.status == "success" and args.prove > 0:
+        prove_final(scenario, result.out, result.to_json(), args.prove)
+    write_report(result.out, scenario)
     print(
         f"{result.status} ({result.reason}) after {len(result.iterations)} "
         f"iterations, {result.simulations} simulations, "
@@ -61,6 +76,21 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {result.out / 'result.json'}, {result.out / REPORT}")
     sys.stdout.flush()
     return EXIT[result.status]
+
+
+def prove_final(scenario: Any, out: Path, result: dict[str, Any], budget: float) -> dict[str, Any]:
+    """`cegis prove` on a successful run's final controller, against the model of the iteration
+    before the last (the one it was synthesized for; E = {0} after one iteration); the report
+    shows its boxes."""
+    from cegis.commands.prove import prove_and_write
+    from cegis.runtime.surrogate.error_model import load as load_model
+
+    last = len(result["iterations"])
+    path = out / f"iter-{last - 1:02d}" / "model.json"
+    model = load_model(path) if last > 1 else None
+    declared = result["iterations"][-1]["controller"]
+    controller = {p.name: p.from_unit(declared[p.name]) for p in scenario.controller.params}
+    return prove_and_write(scenario, model, controller, None, budget, out)
 
 
 def _load(path: str) -> Any:
