@@ -138,7 +138,7 @@ class _Table:
         if not record.synthesized:
             from cegis.runtime.synthesis.result import worst_case_lines
 
-            for line in worst_case_lines(record.synthesis["worst_case"]):
+            for line in worst_case_lines(record.synthesis["worst_case"], self.scenario.step):
                 print(f"        {line}", flush=True)
 
 

@@ -51,18 +51,18 @@ def run(args: argparse.Namespace) -> int:
     scenario = scenario_of(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
     record = run_synthesis(scenario, args.model, controller, args.seed, out, True).to_json()
-    _print(record, out / "synthesis.json")
+    _print(record, out / "synthesis.json", scenario.step)
     return 0 if record["status"] == "success" else 1
 
 
-def _print(record: dict[str, Any], path: Path) -> None:
+def _print(record: dict[str, Any], path: Path, step: float) -> None:
     from cegis.runtime.synthesis.result import worst_case_lines
 
     controller = ", ".join(f"{k} = {v:g}" for k, v in record["controller"].items())
     print(f"{record['status']}: {controller}")
     print(f"  {record['reason']}")
     if record["status"] != "success":
-        for line in worst_case_lines(record["worst_case"]):
+        for line in worst_case_lines(record["worst_case"], step):
             print(f"  {line}")
     print(
         f"  {record['inner_iterations']} inner iterations, {record['scenarios']['attacked']} "

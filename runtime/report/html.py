@@ -72,7 +72,7 @@ def write_report(root: str | Path, scenario: Scenario) -> Path:
         title = f"Proof on the surrogate (cegis prove): {proof['status'].replace('_', ' ')}{share}"
         images.append((title, run.root / "proof.png"))
     model_images = _model_images(run, scenario, iterations, plots)
-    page = _page(run, result, iterations, images, model_images)
+    page = _page(run, result, iterations, images, model_images, scenario.step)
     path = run.root / REPORT
     path.write_text(page, encoding="utf-8")
     return path
@@ -138,6 +138,7 @@ def _page(
     iterations: list[IterationRecord],
     images: list[tuple[str, Path]],
     model_images: list[tuple[int, list[Path]]],
+    step: float,
 ) -> str:
     e = html.escape
     units = result["controller_units"]
@@ -169,7 +170,7 @@ def _page(
         parts += [_embed(p) for p in paths]
     parts.append("<h2>Details and insights</h2>")
     for it in iterations:
-        parts.append(_details(it, run))
+        parts.append(_details(it, run, step))
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 
@@ -215,7 +216,7 @@ def _class_legend() -> str:
     return f'{legend}<ul class="note">{items}</ul>'
 
 
-def _details(it: IterationRecord, run: RunDir) -> str:
+def _details(it: IterationRecord, run: RunDir, step: float) -> str:
     e = html.escape
     lines = [f"<h3>Iteration {it.iteration}: <code>{e(_controller(it))}</code></h3><ul>"]
     synthesis = it.synthesis
@@ -224,7 +225,7 @@ def _details(it: IterationRecord, run: RunDir) -> str:
         f"worst-case robustness on the surrogate {_number(_overall(synthesis))}.</li>"
     )
     if synthesis.get("status") != "success" and synthesis.get("worst_case"):
-        worst = "\n".join(worst_case_lines(synthesis["worst_case"]))
+        worst = "\n".join(worst_case_lines(synthesis["worst_case"], step))
         lines.append(
             "<li>Why no controller is feasible: the best one's worst case on the model "
             f"(the clusters and band positions the adversary played):<pre>{e(worst)}</pre></li>"

@@ -96,9 +96,10 @@ class SynthesisResult:
         }
 
 
-def worst_case_lines(worst: dict[str, Any]) -> list[str]:
+def worst_case_lines(worst: dict[str, Any], step: float) -> list[str]:
     """A synthesis.json `worst_case` in words, for the terminal: the failing spec, when and
-    why, and the model's clusters the adversary played along the trace."""
+    why, and per cluster the adversary played (and where none held) how many steps of the
+    trace (`step` s apart), when, its band there and its position in it."""
     out = [f"worst case ({worst['origin']}): {worst['spec']}"]
     fails = worst.get("fails")
     if fails:
@@ -108,19 +109,25 @@ def worst_case_lines(worst: dict[str, Any]) -> list[str]:
             f"{fails['cause_time_s']:g} s: {state})"
         )
     for output, record in (worst.get("perception") or {}).items():
+        played: dict[Any, list[dict[str, Any]]] = {}
         for seg in record.get("segments", []):
-            where = (
-                "exact (no cluster holds)"
-                if seg["cluster"] is None
-                else f"cluster {seg['cluster']}"
-            )
-            if seg.get("miss"):
-                where = "no detection (miss region)"
-            text = f"  {output}: t = {seg['from_s']:g}..{seg['to_s']:g} s, {where}"
-            if seg.get("band") is not None:
-                low, up = seg["band"]
-                text += f", band {low:.3g}..{up:.3g} at position {seg['position']:.2f}"
-            out.append(text)
+            played.setdefault("miss" if seg.get("miss") else seg["cluster"], []).append(seg)
+        for cluster, segments in played.items():
+            steps = sum(round((s["to_s"] - s["from_s"]) / step) + 1 for s in segments)
+            when = f"{steps} steps in t = {segments[0]['from_s']:g}..{segments[-1]['to_s']:g} s"
+            if cluster is None:
+                out.append(f"  {output}: exact (no cluster holds) at {when}")
+            elif cluster == "miss":
+                out.append(f"  {output}: no detection (a miss region) at {when}")
+            else:
+                lows = [s["band"][0] for s in segments]
+                ups = [s["band"][1] for s in segments]
+                at = sorted({round(s["position"], 2) for s in segments})
+                where = f"{at[0]:.2f}" if len(at) == 1 else f"{at[0]:.2f}..{at[-1]:.2f}"
+                out.append(
+                    f"  {output}: cluster {cluster} at {when}, band {min(lows):.3g}..{max(ups):.3g}"
+                    f" played at position {where}"
+                )
     return out
 
 
