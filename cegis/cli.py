@@ -83,3 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # stdout goes to /dev/null so that the interpreter's final flush raises nothing more.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return BROKEN_PIPE
+    except OSError as error:  # a file the checks of cegis.files could not foresee (disk full)
+        where = f"{error.filename}: " if error.filename else ""
+        print(f"cegis: {where}{error.strerror or error}", file=sys.stderr)
+        return 2

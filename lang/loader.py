@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 from cegis.diagnostics import CegisError, Diagnostic, Severity, Span
 from cegis.files import FileError, NotText, read_text
@@ -86,7 +87,8 @@ def _check_text(text: str, file: str, read: Reader, language: str) -> Checked:
         imports = _Imports(ctx, file, read)
         checker = ScnChecker(work, imports.load)
         checker.check(tree)
-        result.scenario = checker.scenario
+        if checker.scenario is not None:
+            result.scenario = replace(checker.scenario, imports=tuple(imports.paths))
         result.imported = imports.symbols
     if parsed.diagnostics:
         ctx.diagnostics.extend(parsed.diagnostics)
@@ -103,6 +105,7 @@ class _Imports:
         self.base = os.path.dirname(file)
         self.read = read
         self.symbols: list[Symbol] = []
+        self.paths: list[Path] = []  # every file read, in order
 
     def load(self, path: str, span: Span) -> MtlModule | None:
         full = os.path.normpath(os.path.join(self.base, path))
@@ -117,6 +120,7 @@ class _Imports:
         if text is None:
             self.ctx.error(span, "E207", f"cannot read {full}", _IMPORT_HINT)
             return None
+        self.paths.append(Path(full))
         checked = check_text(text, full, self.read, "mtl")
         errors = [d for d in checked.ctx.diagnostics if d.is_error]
         if errors:

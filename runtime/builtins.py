@@ -141,6 +141,7 @@ BUILTINS = Plugin(
             unit="m",
             estimates="lane_offset",
             options=CAMERA_OPTIONS,
+            data=("cegis.runtime.sim:weights/lane_camera.json",),
         ),
         PerceptionInfo(
             name="compass",
@@ -165,6 +166,7 @@ BUILTINS = Plugin(
             estimates="blockade.distance",
             worlds=("pybullet.cone_blockade",),
             options=CAMERA_OPTIONS,
+            data=("cegis.runtime.sim:weights/cone_detector.pt",),
         ),
     ),
 )

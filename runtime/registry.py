@@ -143,6 +143,7 @@ class PerceptionInfo:
     estimates: str
     worlds: tuple[str, ...] = ()  # worlds it works in; empty means any
     options: tuple[Quantity, ...] = ()
+    data: tuple[str, ...] = ()  # files it reads, "package:path" (weights, calibration)
 
 
 @dataclass(frozen=True)

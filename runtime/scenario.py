@@ -6,13 +6,16 @@ in so that values can be shown and read back in the user's unit.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import MAX_TRACE_BYTES, FileError, read_bytes
 from cegis.runtime.expr import Expr, Name
 from cegis.runtime.mtl.formula import Spec
 from cegis.runtime.settings import SEED
@@ -381,6 +384,7 @@ class Scenario:
     falsify: FalsifySettings = FalsifySettings()
     synthesize: SynthesizeSettings = SynthesizeSettings()
     learn: LearnSettings = LearnSettings()
+    imports: tuple[Path, ...] = ()  # the .mtl files it imports, as read
 
     def __post_init__(self) -> None:
         why = episode_problem(self.step, self.horizon)
@@ -397,4 +401,50 @@ class Scenario:
         for relation in self.surrogate.perceive:
             if relation.output == output:
                 return relation.truth
+        return None
+
+
+def input_digests(scenario: Scenario) -> dict[str, str | None]:
+    """The sha256 of every file a run of `scenario` reads, by name: the .scn file and the .mtl
+    files it imports (absolute paths), and the data files of the perception modules it binds
+    ("package:path", e.g. the cone detector's weights); None for a file that cannot be read.
+    What defines a run's inputs: a resume, a model or a report checks them against these."""
+    from importlib import resources
+
+    from cegis.runtime.registry import registry
+
+    digests = {
+        str(Path(path).resolve()): _sha256(Path(path))
+        for path in (scenario.source, *scenario.imports)
+    }
+    modules = registry().perception
+    for binding in scenario.perception:
+        info = modules.get(binding.module)
+        for name in info.data if info else ():
+            package, _, relative = name.partition(":")
+            digests[name] = _sha256(resources.files(package).joinpath(relative))
+    return digests
+
+
+def changed_inputs(recorded: Mapping[str, str | None] | None, scenario: Scenario) -> list[str]:
+    """The files of `input_digests(scenario)` whose content differs from `recorded` (a file
+    added or no longer read counts); every file when nothing was recorded."""
+    now = input_digests(scenario)
+    if not isinstance(recorded, Mapping):
+        return list(now)
+    return sorted(name for name in set(now) | set(recorded) if now.get(name) != recorded.get(name))
+
+
+def scenario_sha256(scenario: Scenario) -> str | None:
+    """The sha256 of the .scn file itself (None if it cannot be read)."""
+    return _sha256(Path(scenario.source))
+
+
+def _sha256(path: Any) -> str | None:
+    """The sha256 of a file's bytes, through the one reader's size limit for a data file."""
+    try:
+        if isinstance(path, Path):
+            return hashlib.sha256(read_bytes(path, MAX_TRACE_BYTES)).hexdigest()
+        return hashlib.sha256(path.read_bytes()).hexdigest()  # a package resource
+    except (FileError, OSError):
         return None

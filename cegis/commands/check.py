@@ -17,6 +17,7 @@ from typing import Any
 
 from cegis.commands.values import add_execution_arguments, seed
 from cegis.diagnostics import CegisError
+from cegis.files import output_folder
 from cegis.runtime.loop.rundir import model_regions
 
 EXIT = {"success": 0, "failure": 1, "inconclusive": 3}
@@ -39,14 +40,15 @@ def run(args: argparse.Namespace) -> int:
     from cegis.runtime.report.html import write_report
 
     scenario = _load(args.scenario)
-    if args.resume and not args.out:
+    if args.resume and args.out is None:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
     first_seed = 0 if args.seed is None else args.seed
     cap = 10 if args.max_iterations is None else args.max_iterations
     if cap < 1:
         raise CegisError(f"--max-iterations must be at least 1, got {cap}")
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = Path(args.out or f"runs/{scenario.name}-{stamp}")
+    default = f"runs/{scenario.name}-{stamp}"
+    out = output_folder(default if args.out is None else args.out, "--out")
     execution = Execution(args.executor, args.workers, args.scheduler)
     options = CheckOptions(first_seed, cap, execution, args.resume)
     table = _Table(scenario)

@@ -63,10 +63,11 @@ def run(args: argparse.Namespace) -> int:
         batch=args.batch,
         timeout=args.timeout,
     )
-    if args.resume and not args.out:
+    if args.resume and args.out is None:
         raise CegisError("--resume needs --out DIR, the folder of the campaign to continue")
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = output_folder(args.out or f"runs/{scenario.name}-falsify-{stamp}", "--out")
+    default = f"runs/{scenario.name}-falsify-{stamp}"
+    out = output_folder(default if args.out is None else args.out, "--out")
     if args.resume and not (out / "store.sqlite").exists():
         raise CegisError(f"{out}: no campaign to resume (no store.sqlite)")
     execution = Execution(args.executor, args.workers, args.scheduler, _camera(args.camera))

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import output_file, output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -68,10 +69,8 @@ def _fit(args: argparse.Namespace) -> int:
     from cegis.runtime.surrogate.learn import fit_model
     from cegis.runtime.surrogate.runs import read_run, run_scenario, run_traces
 
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise CegisError(f"--out {out}: no folder {out.parent}")
-    runs = [read_run(folder) for folder in args.runs]
+    out = output_file(args.out, "--out")
+    runs = [read_run(folder) for folder in _distinct(args.runs)]
     scenario, notes = run_scenario(runs, args.scenario)
     for note in notes:
         print(note, file=sys.stderr)
@@ -80,7 +79,8 @@ def _fit(args: argparse.Namespace) -> int:
     settings = scenario.learn
     if args.region:
         settings = dataclasses.replace(settings, region=args.region)
-    model = fit_model(scenario, traces, settings, [str(r.folder) for r in runs], labels)
+    folders = [str(r.folder.resolve()) for r in runs]  # readable from any folder
+    model = fit_model(scenario, traces, settings, folders, labels)
     provenance = dict(model.provenance)
     provenance["data"] = {**provenance["data"], "include_safe": bool(args.include_safe)}
     model = ErrorModel(model.outputs, provenance)
@@ -134,6 +134,7 @@ def _plot(args: argparse.Namespace) -> int:
     from cegis.runtime.surrogate.plots import plot_model
     from cegis.runtime.surrogate.runs import read_run, run_traces
 
+    out = output_folder(args.out, "--out")
     model = load(args.model)
     source = model.provenance.get("scenario", {}).get("path")
     if not source or not Path(source).is_file():
@@ -150,9 +151,21 @@ def _plot(args: argparse.Namespace) -> int:
         traces, _ = run_traces(
             scenario, [read_run(f) for f in present], include_safe, None, progress
         )
-    for path in plot_model(model, scenario, args.out, traces):
+    for path in plot_model(model, scenario, out, traces):
         print(f"wrote {path}")
     return 0
+
+
+def _distinct(folders: list[str]) -> list[str]:
+    """The run folders, each once: the same run given twice would count its data twice."""
+    seen: dict[Path, str] = {}
+    for folder in folders:
+        key = Path(folder).resolve()
+        if key in seen:
+            also = f" (also as {seen[key]})" if seen[key] != folder else ""
+            raise CegisError(f"run {folder} is given twice{also}")
+        seen[key] = folder
+    return folders
 
 
 def _progress(what: str):

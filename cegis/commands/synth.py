@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.files import write_json
+from cegis.files import output_folder, write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,9 +47,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not Path(args.scenario).is_file():
         raise CegisError(f"{args.scenario}: no such scenario file")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CegisError(f"--out {out}: exists and is not a folder")
+    out = output_folder(args.out, "--out")
     if args.seed is not None and args.seed < 0:
         raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
     scenario = load(args.scenario)

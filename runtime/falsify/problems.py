@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,9 +9,16 @@ from typing import Any
 
 import numpy as np
 
-from cegis.files import MAX_SOURCE_BYTES, read_bytes
 from cegis.runtime.falsify import chasing_cars, synthetic
-from cegis.runtime.scenario import Param, ParamSpace, Range, Scenario, Value
+from cegis.runtime.scenario import (
+    Param,
+    ParamSpace,
+    Range,
+    Scenario,
+    Value,
+    input_digests,
+    scenario_sha256,
+)
 from cegis.runtime.trace import Trace
 
 
@@ -44,15 +50,13 @@ class ScenarioProblem:
         return dict(evaluate_specs(self.scenario.specs, trace)), trace
 
     def describe(self) -> dict[str, Any]:
-        """Path and content digest of the .scn file, controller, specs and episode options."""
-        source = Path(self.scenario.source)
-        digest = None
-        if source.is_file():
-            digest = hashlib.sha256(read_bytes(source, MAX_SOURCE_BYTES)).hexdigest()
+        """Path and content digest of the .scn file, the digests of every file the scenario
+        reads (its imports, its perception modules' data), controller, specs, episode options."""
         return {
             "kind": "scenario",
-            "scenario": str(source.resolve()),
-            "sha256": digest,
+            "scenario": str(Path(self.scenario.source).resolve()),
+            "sha256": scenario_sha256(self.scenario),
+            "inputs": input_digests(self.scenario),
             "name": self.scenario.name,
             "controller": dict(self.controller),
             "specs": list(self.specs),

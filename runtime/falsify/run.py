@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import FolderLock
 from cegis.runtime.falsify.analysis import explain, violation_rate, write_csv
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig, CampaignResult
 from cegis.runtime.falsify.executors import default_workers, open_engine
@@ -34,6 +35,10 @@ class Execution:
     progress: bool = True
 
     def __post_init__(self) -> None:
+        if self.executor not in ("local", "dask"):
+            raise CegisError(f"unknown executor {self.executor!r}; choose local or dask")
+        if self.scheduler is not None and self.executor != "dask":
+            raise CegisError("--scheduler needs --executor dask")
         if self.workers is not None and self.workers < 1:
             raise CegisError(f"--workers must be at least 1, got {self.workers}")
         most = MAX_WORKERS_PER_CORE * default_workers()
@@ -42,6 +47,13 @@ class Execution:
                 f"--workers: at most {most} local workers ({MAX_WORKERS_PER_CORE} per core; each "
                 f"holds a simulator of about 100 MB), not {self.workers}"
             )
+
+    def preflight(self) -> None:
+        """Check, before any work, that episodes can run where asked: a Dask scheduler given
+        by address must answer (and run one thread per worker). A local pool or a local Dask
+        cluster is started when the first campaign needs it."""
+        if self.executor == "dask" and self.scheduler is not None:
+            open_engine(self.executor, self.workers, self.scheduler).close()
 
 
 def falsify(
@@ -52,32 +64,40 @@ def falsify(
     execution: Execution = Execution(),
     resume: bool = False,
 ) -> tuple[CampaignResult, dict[str, Any]]:
-    """Run (or resume) a campaign against `controller` (SI values) and write its run folder;
-    returns the result and the falsification.json record."""
+    """Run (or resume) a campaign against `controller` (SI values) and write its run folder,
+    which it locks meanwhile (a second process is refused); returns the result and the
+    falsification.json record."""
     out = Path(out)
     problem = ScenarioProblem(scenario, dict(controller), execution.camera_size)
     path = out / "store.sqlite"
     new = [folder for folder in (out, *out.parents) if not folder.exists()]
     fresh = not path.exists()
+    lock = FolderLock(out).acquire()
     try:
-        with Store(path) as store:
-            campaign = Campaign(problem, config, store)
-            campaign.prepare(resume)
-            with open_engine(execution.executor, execution.workers, execution.scheduler) as engine:
-                progress = progress_for(config.budget) if execution.progress else None
-                campaign.on_sample = progress
-                try:
-                    result = campaign.run(engine, resume)
-                finally:
-                    if progress is not None:
-                        progress.close()
-    except BaseException:
-        if fresh:
-            _discard(path, new)
-        raise
-    summary = summarize(problem, config, result, execution.executor)
-    write_csv(result.samples, scenario.params, problem.specs, out / "samples.csv")
-    (out / "falsification.json").write_text(json.dumps(summary, indent=2) + "\n")
+        try:
+            with Store(path) as store:
+                campaign = Campaign(problem, config, store)
+                campaign.prepare(resume)
+                with open_engine(
+                    execution.executor, execution.workers, execution.scheduler
+                ) as engine:
+                    progress = progress_for(config.budget) if execution.progress else None
+                    campaign.on_sample = progress
+                    try:
+                        result = campaign.run(engine, resume)
+                    finally:
+                        if progress is not None:
+                            progress.close()
+        except BaseException:
+            if fresh:
+                lock.release()
+                _discard(path, new)
+            raise
+        summary = summarize(problem, config, result, execution.executor)
+        write_csv(result.samples, scenario.params, problem.specs, out / "samples.csv")
+        (out / "falsification.json").write_text(json.dumps(summary, indent=2) + "\n")
+    finally:
+        lock.release()
     return result, summary
 
 

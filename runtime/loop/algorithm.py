@@ -16,8 +16,6 @@ flight (a falsification campaign resumes sample by sample).
 
 from __future__ import annotations
 
-import hashlib
-import shutil
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
@@ -27,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from cegis.files import write_json
+from cegis.files import FolderLock, write_json
 from cegis.runtime.falsify.campaign import CampaignConfig
 from cegis.runtime.falsify.run import Execution, falsify
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.loop.classify import classify, count
 from cegis.runtime.loop.rundir import RESULT, RunDir, read_json
-from cegis.runtime.scenario import Scenario
+from cegis.runtime.scenario import Scenario, input_digests, scenario_sha256
 from cegis.runtime.sim.episode import run_episode
 from cegis.runtime.surrogate.coverage import coverage
 from cegis.runtime.surrogate.data import exact_model
@@ -65,18 +63,17 @@ def derived_seed(seed: int, iteration: int, step: str) -> int:
 
 
 def identity(scenario: Scenario, options: CheckOptions) -> dict[str, Any]:
-    """What a resumed run must match: the scenario's content, the seed, the cap, the version."""
+    """What a resumed run must match: the content of every file the scenario reads (the .scn,
+    its imports, its perception modules' weights and calibration), the seed, the cap, the
+    version."""
     return {
         "scenario": str(Path(scenario.source).resolve()),
-        "scenario_sha256": scenario_digest(scenario),
+        "scenario_sha256": scenario_sha256(scenario),
+        "inputs": input_digests(scenario),
         "seed": options.seed,
         "max_iterations": options.max_iterations,
         "cegis": version("cegis"),
     }
-
-
-def scenario_digest(scenario: Scenario) -> str:
-    return hashlib.sha256(Path(scenario.source).read_bytes()).hexdigest()
 
 
 def check(
@@ -84,17 +81,25 @@ def check(
 ) -> dict[str, Any]:
     """Run (or resume) Algorithm 1 in the folder `out`; returns the result.json record.
 
-    A run that fails before its first simulation is stored (a bad scheduler, an interrupt)
-    removes the folder it made, so that the same command can run again."""
+    Where the episodes run is checked first (a Dask scheduler must answer), and the folder is
+    locked while the run works in it (a second process is refused). A run that fails before
+    its first simulation is stored (an interrupt, say) removes what it wrote (the folder it
+    made, or the contents of the empty folder it was given), so that the same command can run
+    again."""
+    options.execution.preflight()
     run = RunDir(out)
-    made = not run.root.exists()
-    run.prepare(identity(scenario, options), options.resume)
+    existed, fresh = run.root.exists(), run.empty()
+    lock = FolderLock(run.root).acquire()
     try:
+        run.prepare(identity(scenario, options), options.resume)
         return _algorithm_1(scenario, run, options, on_phase or (lambda *_: None))
     except BaseException:
-        if made and not _stored_any(run):
-            shutil.rmtree(run.root, ignore_errors=True)
+        if fresh and not _stored_any(run):
+            lock.release()
+            run.clear(keep_root=existed)
         raise
+    finally:
+        lock.release()
 
 
 def _stored_any(run: RunDir) -> bool:
@@ -261,7 +266,10 @@ class _Iteration:
         path = self.folder / "model.json"
         if not path.is_file():
             learn = replace(settings, seed=derived_seed(self.options.seed, self.k, "learn"))
-            runs = [str(self.root / f"iter-{i:02d}" / "falsify") for i in range(1, self.k + 1)]
+            runs = [
+                str(self.folder.parent.resolve() / f"iter-{i:02d}" / "falsify")
+                for i in range(1, self.k + 1)
+            ]
             fit_model(self.scenario, pool, learn, runs).save(path)
         learned = load(path)
         record["counterexamples"] = {"new": len(traces), "total": len(pool)}
@@ -301,7 +309,7 @@ def _result(
         "version": 1,
         "scenario": str(scenario.source),
         "name": scenario.name,
-        "scenario_sha256": scenario_digest(scenario),
+        "scenario_sha256": scenario_sha256(scenario),
         "seed": options.seed,
         "max_iterations": options.max_iterations,
         "status": status,

@@ -8,17 +8,20 @@
     DIR/result.json           the verdict, written when the loop ends
 
 Every file is written whole or not at all (a temporary file renamed into place), so a run killed
-at any moment resumes from the last file that exists.
+at any moment resumes from the last file that exists. While a process works in the folder it
+holds DIR/.lock (cegis.files.FolderLock): a second process is refused, a killed one's file is not
+a lock.
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.files import write_json
+from cegis.files import LOCK, write_json
 
 CONFIG = "check.json"
 RESULT = "result.json"
@@ -49,7 +52,7 @@ class RunDir:
         if stored is None:
             if resume:
                 raise CegisError(f"{self.root}: no check run to resume (no {CONFIG})")
-            if self.root.exists() and any(self.root.iterdir()):
+            if not self.empty():
                 raise CegisError(
                     f"{self.root} already exists and is not empty; choose another --out"
                 )
@@ -64,7 +67,32 @@ class RunDir:
             keys = sorted(k for k in set(stored) | set(config) if stored.get(k) != config.get(k))
             raise CegisError(
                 f"{self.root}: cannot resume, the stored run differs in {', '.join(keys)}"
+                + _changed_files(stored.get("inputs"), config.get("inputs"))
             )
+
+    def empty(self) -> bool:
+        """Whether the folder holds nothing but its lock (or does not exist)."""
+        return not self.root.exists() or all(p.name == LOCK for p in self.root.iterdir())
+
+    def clear(self, keep_root: bool) -> None:
+        """Remove what a run that stored nothing wrote: the whole folder, or (when the user
+        named an existing empty folder) everything in it."""
+        if not keep_root:
+            shutil.rmtree(self.root, ignore_errors=True)
+            return
+        for part in self.root.iterdir():
+            if part.is_dir() and not part.is_symlink():
+                shutil.rmtree(part, ignore_errors=True)
+            else:
+                part.unlink(missing_ok=True)
+
+
+def _changed_files(stored: Any, now: Any) -> str:
+    """ " (changed: FILE, ...)" for two input-digest records, or "" when there is none."""
+    if not isinstance(stored, dict) or not isinstance(now, dict):
+        return ""
+    changed = sorted(k for k in set(stored) | set(now) if stored.get(k) != now.get(k))
+    return f" (changed since it started: {', '.join(changed)})" if changed else ""
 
 
 def model_regions(record: dict[str, Any]) -> int | str:

@@ -19,7 +19,6 @@ Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -30,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from cegis.diagnostics import CegisError
-from cegis.runtime.scenario import LearnSettings, Scenario
+from cegis.runtime.scenario import LearnSettings, Scenario, input_digests, scenario_sha256
 from cegis.runtime.surrogate.bands import fit_band, loo_box
 from cegis.runtime.surrogate.data import REGIONS, PointSet, modelled, point_sets
 from cegis.runtime.surrogate.error_model import Box, ErrorModel, MissRegion, OutputModel
@@ -264,14 +263,18 @@ class ErrorLearner:
     def _provenance(
         self, scenario: Scenario, traces: Sequence[Trace], runs: Sequence[str | Path]
     ) -> dict[str, Any]:
-        source = Path(scenario.source)
-        digest = hashlib.sha256(source.read_bytes()).hexdigest() if source.is_file() else None
+        source = Path(scenario.source).resolve()
         units = dict(scenario.surrogate.units)
         for relation in modelled(scenario):
             truth = relation.truth
             units[relation.output] = scenario.surrogate.units.get(truth, "") if truth else ""
         return {
-            "scenario": {"name": scenario.name, "path": str(source), "sha256": digest},
+            "scenario": {
+                "name": scenario.name,
+                "path": str(source),
+                "sha256": scenario_sha256(scenario),
+                "inputs": input_digests(scenario),
+            },
             "runs": [str(r) for r in runs],
             "seed": self.seed,
             "learner": self.get_params(),

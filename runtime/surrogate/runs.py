@@ -1,15 +1,14 @@
 """Falsification run folders as the learner's data: the scenario a run was made with and its
 traces (the counterexamples the store keeps, and on request the safe ones, re-simulated).
 
-A run folder is what `cegis falsify` writes; its store's config names the scenario file and its
-sha256. The store keeps only counterexample traces, so `include_safe` replays every other
-successful sample on the simulator (episodes are bit-for-bit reproducible) and checks that each
-replay gives the stored robustness.
+A run folder is what `cegis falsify` writes; its store's config names the scenario file and the
+sha256 of every file the scenario reads. The store keeps only counterexample traces, so
+`include_safe` replays every other successful sample on the simulator (episodes are bit-for-bit
+reproducible) and checks that each replay gives the stored robustness.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -19,7 +18,7 @@ from typing import Any
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.scenario import Scenario
+from cegis.runtime.scenario import Scenario, changed_inputs, scenario_sha256
 from cegis.runtime.trace import Trace
 
 
@@ -62,38 +61,41 @@ def read_run(folder: str | Path) -> Run:
     return Run(folder, problem, tuple(samples), tuple(zip(violated, traces, strict=True)))
 
 
-def digest(path: str | Path) -> str | None:
-    """The sha256 of a file's bytes (None if there is no such file)."""
-    path = Path(path)
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
-
-
 def run_scenario(
     runs: Sequence[Run], override: str | Path | None = None
 ) -> tuple[Scenario, list[str]]:
     """The scenario of the runs (all must name the same file) or `override`, and notes for the
-    user (a scenario file changed since a run)."""
+    user: a file the scenario reads (the .scn, an import, perception weights) that changed
+    since a run, or a run made with another scenario than `override`."""
     from cegis.lang import load
 
-    if override is not None:
-        return load(override), []
     if not runs:
         raise CegisError("no run folder given")
-    paths = {r.scenario_path for r in runs}
-    if len(paths) > 1:
-        shown = ", ".join(sorted(str(p) for p in paths))
-        raise CegisError(f"the runs come from different scenarios ({shown}); pass --scenario")
-    (path,) = paths
-    if not path.is_file():
-        raise CegisError(f"{runs[0].folder}: its scenario {path} is gone; pass --scenario FILE")
-    now = digest(path)
-    notes = [
-        f"note: {path} changed since run {r.folder} (sha256 {str(r.problem.get('sha256'))[:12]} "
-        f"then, {str(now)[:12]} now); its traces are read with the file as it is now"
-        for r in runs
-        if r.problem.get("sha256") != now
-    ]
-    return load(path), notes
+    if override is not None:
+        scenario = load(override)
+    else:
+        paths = {r.scenario_path for r in runs}
+        if len(paths) > 1:
+            shown = ", ".join(sorted(str(p) for p in paths))
+            raise CegisError(f"the runs come from different scenarios ({shown}); pass --scenario")
+        (path,) = paths
+        if not path.is_file():
+            raise CegisError(f"{runs[0].folder}: its scenario {path} is gone; pass --scenario FILE")
+        scenario = load(path)
+    notes = []
+    for run in runs:
+        recorded = run.problem.get("inputs")
+        if recorded is None:  # a run of an earlier cegis recorded the .scn file's digest only
+            same = run.problem.get("sha256") == scenario_sha256(scenario)
+            changed = [] if same else [str(Path(scenario.source).resolve())]
+        else:
+            changed = changed_inputs(recorded, scenario)
+        if changed:
+            notes.append(
+                f"note: {', '.join(changed)} changed since run {run.folder}; its traces are "
+                "read with the files as they are now"
+            )
+    return scenario, notes
 
 
 def run_traces(
