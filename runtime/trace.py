@@ -10,6 +10,9 @@ import numpy as np
 
 from cegis.runtime.scenario import Value
 
+#: The largest finite value a trace read from a file may hold (`Trace.check`).
+MAX_MAGNITUDE = 1e12
+
 
 @dataclass
 class PerceptionTrace:
@@ -84,21 +87,50 @@ class Trace:
     def from_json(cls, record: Mapping) -> Trace:
         """Inverse of `to_json`, exact for every float. A null (what earlier versions wrote for
         any non-finite value) reads back as +inf in perception values (no detection) and NaN
-        elsewhere."""
-        return cls(
-            dt=float(record["dt"]),
-            params=dict(record.get("params", {})),
-            controller=dict(record.get("controller", {})),
-            signals={k: _array(v) for k, v in record["signals"].items()},
-            observables={k: _array(v) for k, v in record.get("observables", {}).items()},
-            perception={
-                k: PerceptionTrace(
-                    p["truth"], _array(p["values"], math.inf), _array(p["true_values"])
-                )
-                for k, p in record.get("perception", {}).items()
-            },
-            controls={k: _array(v) for k, v in record.get("controls", {}).items()},
-        )
+        elsewhere. A record that is not a whole trace (see `check`) is a ValueError saying
+        what is wrong."""
+        try:
+            trace = cls(
+                dt=float(record["dt"]),
+                params=dict(record.get("params", {})),
+                controller=dict(record.get("controller", {})),
+                signals={k: _array(v) for k, v in record["signals"].items()},
+                observables={k: _array(v) for k, v in record.get("observables", {}).items()},
+                perception={
+                    k: PerceptionTrace(
+                        p["truth"], _array(p["values"], math.inf), _array(p["true_values"])
+                    )
+                    for k, p in record.get("perception", {}).items()
+                },
+                controls={k: _array(v) for k, v in record.get("controls", {}).items()},
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
+            raise ValueError(f"not a trace ({type(error).__name__}: {error})") from None
+        trace.check()
+        return trace
+
+    def check(self) -> None:
+        """Raise ValueError unless this is a whole trace: a positive finite `dt`, at least one
+        signal, every series one value per sample (the same number of samples), and no finite
+        value beyond MAX_MAGNITUDE (no SI quantity of a
+        closed loop is that large, and the learner's arithmetic would overflow on it)."""
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt must be a positive number of seconds, not {self.dt}")
+        if not self.signals:
+            raise ValueError("it has no signals")
+        n = self.length
+        series = {f"signal {k}": v for k, v in self.signals.items()}
+        series.update({f"observable {k}": v for k, v in self.observables.items()})
+        series.update({f"control {k}": v for k, v in self.controls.items()})
+        for name, p in self.perception.items():
+            series[f"perception {name} values"] = p.values
+            series[f"perception {name} true values"] = p.true_values
+        for name, values in series.items():
+            if values.ndim != 1 or len(values) != n:
+                raise ValueError(f"{name} has {values.size} samples, the signals {n}")
+            finite = values[np.isfinite(values)]
+            if finite.size and np.abs(finite).max() > MAX_MAGNITUDE:
+                raise ValueError(f"{name} holds {np.abs(finite).max():g}, beyond {MAX_MAGNITUDE:g}")
 
 
 #: How a non-finite sample is spelt in a trace's JSON (JSON numbers cannot be infinite or NaN).

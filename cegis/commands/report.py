@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from cegis.diagnostics import CegisError
@@ -16,17 +17,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cegis.runtime.report.html import write_report
+    from cegis.runtime.report.html import run_scenario, scenario_notes, write_report
 
     root = Path(args.run)
     if not root.is_dir():
         raise CegisError(f"{root}: no such run folder")
-    scenario = None
     if args.scenario:
         if not Path(args.scenario).is_file():
             raise CegisError(f"{args.scenario}: no such scenario file")
         from cegis.lang import load
 
         scenario = load(args.scenario)
+    else:
+        scenario = run_scenario(root)
+    for note in scenario_notes(root, scenario):
+        print(note, file=sys.stderr)
     print(f"wrote {write_report(root, scenario)}")
     return 0

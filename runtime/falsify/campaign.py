@@ -117,6 +117,7 @@ class Campaign:
         self.store = store
         self.on_sample = on_sample
         self._stored: dict[int, Sample] | None = None
+        self._clock = (0.0, time.perf_counter())  # (s run by earlier sessions, this one's start)
 
     def prepare(self, resume: bool = False) -> int:
         """Check the store against this campaign (refusing an existing store without `resume`
@@ -131,7 +132,7 @@ class Campaign:
         """Run (or, with `resume`, continue) the campaign on `engine`; with `stop_when_found`
         it ends after the batch that holds the first counterexample."""
         self.engine = engine
-        started = time.perf_counter()
+        self._clock = (self.store.elapsed(), time.perf_counter())
         self.prepare(resume)
         stored = self._stored or {}
         if self.on_sample:
@@ -163,7 +164,7 @@ class Campaign:
             index += size
             if stop_when_found and any(s.violated for s in batch):
                 break
-        return CampaignResult(samples, time.perf_counter() - started)
+        return CampaignResult(samples, self.store.elapsed())
 
     def _prepare(self, resume: bool) -> dict[int, Sample]:
         identity = self.config.identity(self.problem)
@@ -216,7 +217,9 @@ class Campaign:
                 attempts[i],
                 outcome.duration,
             )
-            self.store.record(sample, outcome.trace if sample.violated else None)
+            before, started = self._clock
+            elapsed = before + time.perf_counter() - started
+            self.store.record(sample, outcome.trace if sample.violated else None, elapsed)
             results[i] = sample
             if self.on_sample:
                 self.on_sample(sample, True)

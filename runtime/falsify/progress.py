@@ -28,14 +28,18 @@ class _Tally:
         values = [r for r in sample.robustness.values() if not math.isnan(r)]
         self.best = min([self.best, *values])
 
-    def rate(self) -> float:
+    def speed(self) -> str:
+        """Simulations per second of this session ("stored" when it ran none: a resumed
+        campaign's stored samples took no time now)."""
         elapsed = time.monotonic() - self.started
-        return self.fresh / elapsed if elapsed > 0 else 0.0
+        if not self.fresh or elapsed <= 0:
+            return "stored"
+        return f"{self.fresh / elapsed:.2f} sims/s"
 
     def line(self) -> str:
         return (
             f"{self.done}/{self.total} samples, {self.counterexamples} counterexamples, "
-            f"{self.errors} errors, best robustness {self.best:.4g}, {self.rate():.2f} sims/s"
+            f"{self.errors} errors, best robustness {self.best:.4g}, {self.speed()}"
         )
 
 
@@ -80,7 +84,7 @@ class RichProgress:
     def __call__(self, sample: Sample, fresh: bool = True) -> None:
         self.tally.add(sample, fresh)
         t = self.tally
-        status = f"{t.counterexamples} cex  best {t.best:.4g}  {t.rate():.2f} sims/s" + (
+        status = f"{t.counterexamples} cex  best {t.best:.4g}  {t.speed()}" + (
             f"  {t.errors} errors" if t.errors else ""
         )
         self._progress.update(self._task, completed=t.done, status=status)

@@ -103,11 +103,24 @@ class Store:
                 "INSERT OR REPLACE INTO config VALUES ('run', ?)", (json.dumps(config),)
             )
 
+    def elapsed(self) -> float:
+        """Seconds the campaign has run, over every session, as recorded with its last sample."""
+        row = self._db.execute("SELECT value FROM config WHERE key = 'elapsed'").fetchone()
+        return 0.0 if row is None else float(json.loads(row[0]))
+
     # samples
-    def record(self, sample: Sample, trace: Trace | None = None) -> None:
-        """Store one finished sample (and its trace, for a counterexample) atomically."""
+    def record(
+        self, sample: Sample, trace: Trace | None = None, elapsed: float | None = None
+    ) -> None:
+        """Store one finished sample (and its trace, for a counterexample) atomically, with
+        the campaign's running time so far (`elapsed`, s), so that a resume keeps what was
+        measured."""
         with self._db:
             self._db.execute("BEGIN")
+            if elapsed is not None:
+                self._db.execute(
+                    "INSERT OR REPLACE INTO config VALUES ('elapsed', ?)", (json.dumps(elapsed),)
+                )
             self._db.execute(
                 "INSERT OR REPLACE INTO samples VALUES (?, ?, ?, ?, ?, ?, ?)",
                 (
@@ -147,13 +160,20 @@ class Store:
     def counterexamples(self) -> list[Trace]:
         """The traces of every counterexample, by sample index."""
         return [
-            Trace.from_json(json.loads(text))
-            for (text,) in self._db.execute("SELECT trace FROM traces ORDER BY idx")
+            self._trace(idx, text)
+            for idx, text in self._db.execute("SELECT idx, trace FROM traces ORDER BY idx")
         ]
 
     def trace(self, index: int) -> Trace | None:
         row = self._db.execute("SELECT trace FROM traces WHERE idx = ?", (index,)).fetchone()
-        return None if row is None else Trace.from_json(json.loads(row[0]))
+        return None if row is None else self._trace(index, row[0])
+
+    def _trace(self, index: int, text: str) -> Trace:
+        """A stored trace, checked as it is read: a bad one is a CegisError naming its sample."""
+        try:
+            return Trace.from_json(json.loads(text))
+        except (ValueError, TypeError) as error:  # json.JSONDecodeError is a ValueError
+            raise CegisError(f"{self.path}: sample {index}: bad trace ({error})") from None
 
 
 def _real(value: float) -> float | None:

@@ -16,6 +16,7 @@ flight (a falsification campaign resumes sample by sample).
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
@@ -114,7 +115,6 @@ def _stored_any(run: RunDir) -> bool:
 def _algorithm_1(
     scenario: Scenario, run: RunDir, options: CheckOptions, tell: Listener
 ) -> dict[str, Any]:
-    started = time.perf_counter()
     controller = scenario.controller.initial()
     model = exact_model(scenario)
     pool: list[Trace] = []
@@ -141,7 +141,7 @@ def _algorithm_1(
             status, reason = "failure", "model_unchanged"
             break
     result = _result(scenario, options, status, reason, controller, iterations, run)
-    result["time_s"] = round(time.perf_counter() - started, 3)
+    result["time_s"] = _total_time(iterations)
     write_json(run.root / RESULT, result)
     return result
 
@@ -289,8 +289,20 @@ class _Iteration:
         return learned, changed
 
     def finish(self, record: dict[str, Any]) -> None:
-        write_json(self.folder / "iteration.json", record)
+        """Write the iteration's record; a resumed run keeps the times its first run measured."""
+        path = self.folder / "iteration.json"
+        stored = read_json(path)
+        if isinstance(stored, dict) and isinstance(stored.get("times"), dict):
+            record["times"] = stored["times"]
+        write_json(path, record)
         self.tell("done", self.k, record)
+
+
+def _total_time(iterations: list[dict[str, Any]]) -> float:
+    """The run's time (s): the sum of its steps' times, each as measured when it ran, so that
+    a resume neither loses nor re-measures them."""
+    times = [t for it in iterations for t in it["times"].values() if isinstance(t, int | float)]
+    return round(sum(times), 3)
 
 
 def _result(
@@ -307,7 +319,8 @@ def _result(
     return {
         "format": "cegis-check",
         "version": 1,
-        "scenario": str(scenario.source),
+        "scenario": str(Path(scenario.source).resolve()),
+        "scenario_from_run": os.path.relpath(Path(scenario.source).resolve(), run.root.resolve()),
         "name": scenario.name,
         "scenario_sha256": scenario_sha256(scenario),
         "seed": options.seed,

@@ -12,9 +12,9 @@ from typing import Any
 from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.loop.classify import CLASSES
-from cegis.runtime.loop.rundir import RESULT, model_regions, read_json
+from cegis.runtime.loop.rundir import CONFIG, RESULT, model_regions, read_json
 from cegis.runtime.report.plots import plot_progress, plot_traces
-from cegis.runtime.scenario import Scenario
+from cegis.runtime.scenario import Scenario, changed_inputs, scenario_sha256
 from cegis.runtime.surrogate.describe import describe
 from cegis.runtime.surrogate.error_model import load
 from cegis.runtime.trace import Trace
@@ -45,10 +45,21 @@ pre { font-size: 0.8em; background: #f7f7f7; padding: 0.5em; overflow-x: auto; }
 def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
     """Render DIR/report.html (and its PNGs in DIR/plots) from the run folder."""
     root = Path(root)
-    result = read_json(root / RESULT)
-    if result is None:
-        raise CegisError(f"{root}: no {RESULT} (not a finished cegis check run)")
-    scenario = scenario or _scenario(result)
+    result = read_result(root)
+    scenario = scenario or run_scenario(root, result)
+    try:
+        page = _render(root, result, scenario)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as error:
+        raise CegisError(
+            f"{root / RESULT}: a cegis check result of the wrong shape "
+            f"({type(error).__name__}: {error})"
+        ) from None
+    path = root / REPORT
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+def _render(root: Path, result: dict[str, Any], scenario: Scenario) -> str:
     plots = root / PLOTS
     plots.mkdir(exist_ok=True)
     iterations = result["iterations"]
@@ -66,28 +77,90 @@ def write_report(root: str | Path, scenario: Scenario | None = None) -> Path:
             if first is last:
                 break
     model_images = _model_images(root, scenario, iterations, plots)
-    page = _page(root, result, scenario, images, model_images)
-    path = root / REPORT
-    path.write_text(page, encoding="utf-8")
-    return path
+    return _page(root, result, scenario, images, model_images)
 
 
-def _scenario(result: dict[str, Any]) -> Scenario:
+#: The fields of result.json the page reads, and their types.
+_RESULT_FIELDS: dict[str, type] = {
+    "name": str,
+    "scenario": str,
+    "scenario_sha256": str,
+    "status": str,
+    "reason": str,
+    "seed": int,
+    "max_iterations": int,
+    "controller": dict,
+    "controller_units": dict,
+    "iterations": list,
+    "simulations": int,
+    "counterexamples": int,
+}
+_ITERATION_FIELDS: dict[str, type] = {"iteration": int, "controller": dict, "synthesis": dict}
+
+
+def read_result(root: Path) -> dict[str, Any]:
+    """DIR/result.json, checked to be a finished check run's record: a file of another shape
+    is a one-line CegisError saying which field is wrong."""
+    path = root / RESULT
+    result = read_json(path)
+    if result is None:
+        raise CegisError(f"{root}: no {RESULT} (not a finished cegis check run)")
+    if not isinstance(result, dict) or result.get("format") != "cegis-check":
+        raise CegisError(f'{path}: not a cegis check result (no "format": "cegis-check")')
+    for key, kind in _RESULT_FIELDS.items():
+        if not isinstance(result.get(key), kind):
+            raise CegisError(f"{path}: not a cegis check result ({key!r} missing or wrong)")
+    for k, it in enumerate(result["iterations"], 1):
+        if not isinstance(it, dict) or any(
+            not isinstance(it.get(key), kind) for key, kind in _ITERATION_FIELDS.items()
+        ):
+            raise CegisError(f"{path}: iteration {k} is not an iteration record")
+    return result
+
+
+def run_scenario(root: Path, result: dict[str, Any] | None = None) -> Scenario:
+    """The scenario a run was made with: where result.json records it (an absolute path), or
+    where it lies relative to the run folder (a folder moved or copied with its scenario)."""
     from cegis.lang import load as load_scenario
 
-    source = Path(result["scenario"])
-    if not source.is_file():
-        raise CegisError(f"{source}: the run's scenario file is gone (pass --scenario)")
-    return load_scenario(source)
+    result = result or read_result(root)
+    recorded = Path(result["scenario"])
+    beside = result.get("scenario_from_run")
+    for source in (recorded, root / beside if isinstance(beside, str) else None):
+        if source is not None and source.is_file():
+            return load_scenario(source)
+    raise CegisError(f"{recorded}: the run's scenario file is gone (pass --scenario)")
+
+
+def scenario_notes(root: Path, scenario: Scenario) -> list[str]:
+    """A note when `scenario` is not the file the run was made with, or the files it reads
+    changed since."""
+    result = read_result(root)
+    recorded = (read_json(root / CONFIG) or {}).get("inputs")
+    if isinstance(recorded, dict):
+        changed = changed_inputs(recorded, scenario)
+    else:
+        same = scenario_sha256(scenario) == result["scenario_sha256"]
+        changed = [] if same else [str(scenario.source)]
+    if not changed:
+        return []
+    return [
+        f"note: the run {root} was made with other inputs than {scenario.source} "
+        f"(differing: {', '.join(changed)}); its traces are drawn with this scenario"
+    ]
 
 
 def _worst_traces(root: Path, k: int) -> list[Trace]:
     """Up to WORST_TRACES counterexamples of iteration k, lowest robustness first, or the
     stored worst trace of a campaign that found none."""
     folder = root / f"iter-{k:02d}"
-    worst = read_json(folder / "worst_trace.json")
+    path = folder / "worst_trace.json"
+    worst = read_json(path)
     if worst is not None:
-        return [Trace.from_json(worst)]
+        try:
+            return [Trace.from_json(worst)]
+        except ValueError as error:
+            raise CegisError(f"{path}: {error}") from None
     store_path = folder / "falsify" / "store.sqlite"
     if not store_path.is_file():
         return []

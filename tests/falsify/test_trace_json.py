@@ -1,5 +1,6 @@
 """A trace survives its JSON form (and the store) exactly: inf, -inf and NaN at any position of
-any series come back as they were, and the JSON is strict (no bare Infinity or NaN)."""
+any series come back as they were, and the JSON is strict (no bare Infinity or NaN); finite
+values up to MAX_MAGNITUDE (larger ones are refused when read: tests/falsify/test_bad_store.py)."""
 
 import json
 import math
@@ -10,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.trace import PerceptionTrace, Trace
+from cegis.runtime.trace import MAX_MAGNITUDE, PerceptionTrace, Trace
 
 SPECIAL = (math.inf, -math.inf, math.nan)
 
@@ -73,7 +74,7 @@ def test_non_finite_values_at_every_position_of_every_series_read_back(name, pos
         st.tuples(
             st.sampled_from(NAMES),
             st.integers(0, N - 1),
-            st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=False, allow_infinity=False)),
+            st.one_of(st.sampled_from(SPECIAL), st.floats(-MAX_MAGNITUDE, MAX_MAGNITUDE)),
         ),
         max_size=12,
     )
