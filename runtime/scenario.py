@@ -426,13 +426,17 @@ def input_digests(scenario: Scenario) -> dict[str, str | None]:
     return digests
 
 
-def changed_inputs(recorded: Mapping[str, str | None] | None, scenario: Scenario) -> list[str]:
-    """The files of `input_digests(scenario)` whose content differs from `recorded` (a file
-    added or no longer read counts); every file when nothing was recorded."""
+def changed_inputs(
+    scenario: Scenario, inputs: Mapping[str, str | None] | None, sha256: str | None = None
+) -> list[str]:
+    """The files of `input_digests(scenario)` whose content differs from the recorded `inputs`
+    (a file added or no longer read counts). A record of an earlier cegis, without `inputs`,
+    is compared by the .scn file's `sha256` alone."""
+    if not isinstance(inputs, Mapping):
+        same = sha256 is not None and sha256 == scenario_sha256(scenario)
+        return [] if same else [str(Path(scenario.source).resolve())]
     now = input_digests(scenario)
-    if not isinstance(recorded, Mapping):
-        return list(now)
-    return sorted(name for name in set(now) | set(recorded) if now.get(name) != recorded.get(name))
+    return sorted(name for name in set(now) | set(inputs) if now.get(name) != inputs.get(name))
 
 
 def scenario_sha256(scenario: Scenario) -> str | None:

@@ -76,6 +76,11 @@ def _fit(args: argparse.Namespace) -> int:
         print(note, file=sys.stderr)
     progress = _progress("replaying safe samples") if args.include_safe else None
     traces, labels = run_traces(scenario, runs, args.include_safe, progress=progress)
+    if not traces:
+        safe = "" if args.include_safe else " (--include-safe also learns from the safe ones)"
+        raise CegisError(
+            f"{', '.join(args.runs)}: no counterexample traces, nothing to learn from{safe}"
+        )
     settings = scenario.learn
     if args.region:
         settings = dataclasses.replace(settings, region=args.region)

@@ -52,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
         raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
     scenario = load(args.scenario)
     model = load_model(args.model) if args.model else None
+    if model is not None:
+        _note_model_inputs(args.model, model, scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
     progress = SynthesisProgress(scenario.synthesize.iterations)
     try:
@@ -63,6 +65,22 @@ def run(args: argparse.Namespace) -> int:
     write_json(path, record)
     _print(record, path)
     return 0 if result.success else 1
+
+
+def _note_model_inputs(path: str, model: Any, scenario: Any) -> None:
+    """A note on stderr when the model was learned from another version of the scenario's
+    files (it is still used: a model of an earlier version may be what the user wants)."""
+    from cegis.runtime.scenario import changed_inputs
+
+    recorded = model.provenance.get("scenario")
+    recorded = recorded if isinstance(recorded, dict) else {}
+    changed = changed_inputs(scenario, recorded.get("inputs"), recorded.get("sha256"))
+    if changed:
+        print(
+            f"note: {path} was learned from another version of the scenario "
+            f"(differing: {', '.join(changed)})",
+            file=sys.stderr,
+        )
 
 
 def _print(record: dict[str, Any], path: Path) -> None:

@@ -45,8 +45,7 @@ def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:
     """`NAME=VALUE,NAME=VALUE` groups (`--param`, repeatable) -> SI values (a number in the
     declared unit, or an option)."""
     values: dict[str, Value] = {}
-    for item in _items(items):
-        name, raw = _split(item, "--param")
+    for name, raw in _items(items, "--param"):
         param = scenario.params[name]
         if param.categorical and not _is_number(raw):
             values[name] = raw
@@ -63,8 +62,7 @@ def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, floa
     template = scenario.controller
     known = {p.name: p for p in template.params}
     values = template.initial()
-    for item in _items(items):
-        name, raw = _split(item, "--controller")
+    for name, raw in _items(items, "--controller"):
         if name not in known:
             names = ", ".join(known) or "none"
             raise CegisError(
@@ -77,9 +75,15 @@ def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, floa
     return values
 
 
-def _items(groups: Iterable[str]) -> list[str]:
-    """`a=1,b=2` groups (each flag may be repeated) -> ["a=1", "b=2"]."""
-    return [part.strip() for group in groups for part in group.split(",") if part.strip()]
+def _items(groups: Iterable[str], flag: str) -> list[tuple[str, str]]:
+    """`a=1,b=2` groups (each flag may be repeated) -> [("a", "1"), ("b", "2")]; a name given
+    twice is an error (which value was meant?)."""
+    items = [_split(part.strip(), flag) for g in groups for part in g.split(",") if part.strip()]
+    names = [name for name, _ in items]
+    twice = next((name for name in names if names.count(name) > 1), None)
+    if twice is not None:
+        raise CegisError(f"{flag}: {twice} is given twice")
+    return items
 
 
 def _split(item: str, flag: str) -> tuple[str, str]:

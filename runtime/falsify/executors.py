@@ -14,8 +14,10 @@ from __future__ import annotations
 import ctypes
 import multiprocessing
 import os
+import shutil
 import signal
 import sys
+import tempfile
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
 
@@ -80,6 +82,20 @@ class Engine:
         self.close()
 
 
+#: The warning filter the resource tracker starts with (see `_quiet_resource_tracker`).
+_TRACKER_FILTER = "ignore::UserWarning:multiprocessing.resource_tracker"
+
+
+def _quiet_resource_tracker() -> None:
+    """A process pool's queues hold semaphores that multiprocessing's resource tracker (a
+    process of its own) removes when this process dies without closing them: after kill -9 or
+    SIGTERM it does so and warns "leaked semaphore objects" on the user's terminal. The
+    semaphores are still removed; only the warning goes. The tracker starts with this
+    process's -W options, so the filter must be in place before the first pool starts."""
+    if _TRACKER_FILTER not in sys.warnoptions:
+        sys.warnoptions.append(_TRACKER_FILTER)
+
+
 class LocalEngine(Engine):
     """A spawn-context process pool of `workers` processes."""
 
@@ -87,6 +103,7 @@ class LocalEngine(Engine):
 
     def __init__(self, workers: int | None = None) -> None:
         self.capacity = default_workers() if workers is None else workers
+        _quiet_resource_tracker()
         self.executor = self._pool()
 
     def _pool(self) -> ProcessPoolExecutor:
@@ -120,21 +137,30 @@ class DaskEngine(Engine):
         except ImportError:
             raise CegisError("--executor dask needs the 'distributed' package") from None
         self._cluster: Any = None
+        self._scratch: str | None = None
         try:
             if scheduler is None:
+                # The workers' scratch space (with its lock files) in a folder of our own,
+                # removed when the cluster closes, however the command ends.
+                self._scratch = tempfile.mkdtemp(prefix="cegis-dask-")
                 self._cluster = LocalCluster(
                     n_workers=default_workers() if workers is None else workers,
                     threads_per_worker=1,
                     processes=True,
                     host="127.0.0.1",
                     dashboard_address=None,
+                    local_directory=self._scratch,
                 )
                 self.client = Client(self._cluster)
             else:
                 self.client = Client(scheduler, timeout="10s")
         except (OSError, ValueError, TypeError) as error:  # unreachable, or a malformed address
+            self._close_cluster()
             where = "start a local Dask cluster" if scheduler is None else f"reach {scheduler!r}"
             raise CegisError(f"--executor dask: cannot {where}: {error}") from None
+        except BaseException:  # an interrupt while the cluster starts
+            self._close_cluster()
+            raise
         threads = self.client.nthreads()
         crowded = sorted(w for w, n in threads.items() if n > 1)
         if crowded:
@@ -147,9 +173,18 @@ class DaskEngine(Engine):
         self.capacity = max(1, sum(threads.values()))
 
     def close(self) -> None:
-        self.client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        try:
+            self.client.close()
+        finally:
+            self._close_cluster()
+
+    def _close_cluster(self) -> None:
+        try:
+            if self._cluster is not None:
+                self._cluster.close()
+        finally:
+            if self._scratch is not None:
+                shutil.rmtree(self._scratch, ignore_errors=True)
 
 
 def open_engine(kind: str, workers: int | None = None, scheduler: str | None = None) -> Engine:

@@ -18,7 +18,7 @@ from typing import Any
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.scenario import Scenario, changed_inputs, scenario_sha256
+from cegis.runtime.scenario import Scenario, changed_inputs
 from cegis.runtime.trace import Trace
 
 
@@ -84,12 +84,7 @@ def run_scenario(
         scenario = load(path)
     notes = []
     for run in runs:
-        recorded = run.problem.get("inputs")
-        if recorded is None:  # a run of an earlier cegis recorded the .scn file's digest only
-            same = run.problem.get("sha256") == scenario_sha256(scenario)
-            changed = [] if same else [str(Path(scenario.source).resolve())]
-        else:
-            changed = changed_inputs(recorded, scenario)
+        changed = changed_inputs(scenario, run.problem.get("inputs"), run.problem.get("sha256"))
         if changed:
             notes.append(
                 f"note: {', '.join(changed)} changed since run {run.folder}; its traces are "

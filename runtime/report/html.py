@@ -15,7 +15,7 @@ from cegis.runtime.learning.describe import describe
 from cegis.runtime.loop.classify import CLASSES
 from cegis.runtime.loop.rundir import CONFIG, RESULT, model_regions, read_json
 from cegis.runtime.report.plots import plot_progress, plot_traces
-from cegis.runtime.scenario import Scenario, changed_inputs, scenario_sha256
+from cegis.runtime.scenario import Scenario, changed_inputs
 from cegis.runtime.surrogate.error_model import load
 from cegis.runtime.trace import Trace
 
@@ -136,12 +136,9 @@ def scenario_notes(root: Path, scenario: Scenario) -> list[str]:
     """A note when `scenario` is not the file the run was made with, or the files it reads
     changed since."""
     result = read_result(root)
-    recorded = (read_json(root / CONFIG) or {}).get("inputs")
-    if isinstance(recorded, dict):
-        changed = changed_inputs(recorded, scenario)
-    else:
-        same = scenario_sha256(scenario) == result["scenario_sha256"]
-        changed = [] if same else [str(scenario.source)]
+    config = read_json(root / CONFIG)
+    inputs = config.get("inputs") if isinstance(config, dict) else None
+    changed = changed_inputs(scenario, inputs, result["scenario_sha256"])
     if not changed:
         return []
     return [

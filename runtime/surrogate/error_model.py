@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from cegis.diagnostics import CegisError
-from cegis.files import write_json
+from cegis.files import read_bytes, write_json
 
 FORMAT = "cegis-error-model"
 VERSION = 1
@@ -256,12 +256,14 @@ class ErrorModel:
 
 
 def load(path: str | Path) -> ErrorModel:
-    """Read a model file; anything but a cegis error model of this version is a CegisError."""
+    """Read a model file; anything but a whole cegis error model of this version, within the
+    size limits (MAX_MODEL_BYTES, MAX_REGIONS, MAX_INPUTS) and with every band's low <= up
+    over its domain, is a one-line CegisError."""
     path = Path(path)
     if not path.is_file():
         raise CegisError(f"{path}: no such model file")
     try:
-        record = json.loads(path.read_text(encoding="utf-8"))
+        record = json.loads(read_bytes(path, MAX_MODEL_BYTES).decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise CegisError(f"{path}: not a cegis error model (not JSON: {error})") from None
     if not isinstance(record, dict) or record.get("format") != FORMAT:
@@ -270,10 +272,13 @@ def load(path: str | Path) -> ErrorModel:
         raise CegisError(
             f"{path}: error model version {record.get('version')!r}, this cegis reads {VERSION}"
         )
+    _check_shape(path, record)
     try:
-        return ErrorModel.from_json(record)
+        model = ErrorModel.from_json(record)
     except (KeyError, TypeError, ValueError) as error:
         raise CegisError(f"{path}: corrupt error model ({type(error).__name__}: {error})") from None
+    _check_bands(path, model)
+    return model
 
 
 def _box_json(box: Box) -> dict[str, list[float]]:
@@ -331,3 +336,52 @@ def _zeros(x: Any, shape: tuple[int, ...]) -> Any:
 
         return torch.zeros(shape, dtype=x.dtype, device=x.device)
     return np.zeros(shape)
+
+
+#: Limits of a model file, checked by `load` before anything is built from it: the learner
+#: makes at most 50 clusters per output (`learn max_clusters`) plus its miss regions, over the
+#: few states of a surrogate; a file far beyond them is not a model (it would exhaust the
+#: memory of `model plot` and `synth`).
+MAX_MODEL_BYTES = 2_000_000
+MAX_REGIONS = 500  # clusters and miss regions over every output
+MAX_INPUTS = 8  # E inputs of one output: a domain box has 2^k corners
+
+
+def _check_shape(path: Path, record: Mapping[str, Any]) -> None:
+    """Every output lists its inputs, clusters and miss regions (a missing key is a corrupt
+    file, never an empty model), within the limits."""
+    outputs = record.get("outputs")
+    if not isinstance(outputs, dict):
+        raise CegisError(f'{path}: corrupt error model (no "outputs" object)')
+    regions = 0
+    for name, output in outputs.items():
+        for key in ("inputs", "clusters", "miss_regions"):
+            if not isinstance(output, dict) or not isinstance(output.get(key), list):
+                raise CegisError(f'{path}: corrupt error model (output {name} has no "{key}" list)')
+        if len(output["inputs"]) > MAX_INPUTS:
+            raise CegisError(
+                f"{path}: output {name} has {len(output['inputs'])} inputs, more than the "
+                f"{MAX_INPUTS} a model may have"
+            )
+        regions += len(output["clusters"]) + len(output["miss_regions"])
+    if regions > MAX_REGIONS:
+        raise CegisError(
+            f"{path}: {regions:,} clusters and miss regions, more than the {MAX_REGIONS} a model "
+            "may have"
+        )
+
+
+def _check_bands(path: Path, model: ErrorModel) -> None:
+    """Every band's low <= up (within TOLERANCE, the slack of `contains`) at every vertex of
+    its cluster's domain: the ends are linear, so then everywhere in it."""
+    for name, output in model.outputs.items():
+        for j, cluster in enumerate(output.clusters, 1):
+            corners = cluster.domain.vertices()
+            low, up = cluster.low(corners), cluster.up(corners)
+            crossed = low > up + TOLERANCE * (1 + np.abs(up))
+            if crossed.any():
+                at = ", ".join(f"{v:.6g}" for v in corners[np.argmax(crossed)])
+                raise CegisError(
+                    f"{path}: output {name} cluster {j}: its band has low > up at ({at}); "
+                    "not a model the learner makes"
+                )
