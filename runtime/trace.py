@@ -105,7 +105,7 @@ class Trace:
                 controls={k: _array(v) for k, v in record.get("controls", {}).items()},
             )
         except (KeyError, TypeError, ValueError, AttributeError) as error:
-            raise ValueError(f"not a trace ({type(error).__name__}: {error})") from None
+            raise ValueError(f"malformed ({type(error).__name__}: {error})") from None
         trace.check()
         return trace
 

@@ -133,6 +133,7 @@ class DaskEngine(Engine):
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
         try:
+            import dask
             from distributed import Client, LocalCluster
         except ImportError:
             raise CegisError("--executor dask needs the 'distributed' package") from None
@@ -143,14 +144,15 @@ class DaskEngine(Engine):
                 # The workers' scratch space (with its lock files) in a folder of our own,
                 # removed when the cluster closes, however the command ends.
                 self._scratch = tempfile.mkdtemp(prefix="cegis-dask-")
-                self._cluster = LocalCluster(
-                    n_workers=default_workers() if workers is None else workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    host="127.0.0.1",
-                    dashboard_address=None,
-                    local_directory=self._scratch,
-                )
+                with dask.config.set({"temporary-directory": self._scratch}):
+                    self._cluster = LocalCluster(
+                        n_workers=default_workers() if workers is None else workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address=None,
+                        local_directory=self._scratch,
+                    )
                 self.client = Client(self._cluster)
             else:
                 self.client = Client(scheduler, timeout="10s")
