@@ -1,6 +1,7 @@
 """Kill a real campaign process with SIGKILL mid-run, resume it, and get exactly the store an
 uninterrupted campaign with the same seed writes."""
 
+import io
 import os
 import signal
 import subprocess
@@ -8,10 +9,11 @@ import sys
 import time
 from pathlib import Path
 
-from falsify_helpers import KILL_CONFIG, kill_problem
+from falsify_helpers import KILL_CONFIG, Bowl, kill_problem
 
 from cegis.runtime.falsify.campaign import Campaign, CampaignConfig
 from cegis.runtime.falsify.executors import LocalEngine
+from cegis.runtime.falsify.progress import PlainProgress
 from cegis.runtime.falsify.store import Store
 
 HELPERS = Path(__file__).with_name("falsify_helpers.py")
@@ -66,3 +68,24 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
     assert len(resumed[0]) == CONFIG.budget
     assert resumed == expected
     assert expected[1], "the campaign must have found counterexamples to compare traces"
+
+
+def test_a_resumed_finished_campaign_keeps_its_measured_time(tmp_path):
+    config = CampaignConfig(budget=6, batch=3)
+    path = tmp_path / "store.sqlite"
+    with LocalEngine(1) as engine, Store(path) as store:
+        first = Campaign(Bowl(), config, store).run(engine)
+    stream = io.StringIO()
+    progress = PlainProgress(config.budget, stream)
+    with LocalEngine(1) as engine, Store(path) as store:
+        again = Campaign(Bowl(), config, store, progress).run(engine, resume=True)
+    progress.close()
+    assert again.elapsed == first.elapsed > 0  # not the replay's few milliseconds
+    assert (
+        stream.getvalue()
+        .strip()
+        .endswith(
+            "6/6 samples, 0 counterexamples, 0 errors, "
+            f"best robustness {again.min_robustness:.4g}, stored"
+        )
+    )

@@ -78,21 +78,25 @@ def test_a_campaign_resumed_after_an_edited_import_is_refused(tmp_path, capsys):
     assert f"{mtl} changed since run {out}" in capsys.readouterr().err
 
 
-HOLD = "import sys, time; from cegis.files import FolderLock; FolderLock(sys.argv[1]).acquire(); "
+HOLD = (
+    "import sys, time; from cegis.files import FolderLock; "
+    "locks = [FolderLock(f).acquire() for f in sys.argv[1:]]; "
+    "print('held', flush=True); time.sleep(120)"
+)
 
 
 def test_a_second_process_is_refused_and_a_killed_ones_lock_is_not_one(run, capsys):
     scenario, out, _ = run
+    campaign = out / "iter-01" / "falsify"
     holder = subprocess.Popen(
-        [sys.executable, "-c", HOLD + "print('held', flush=True); time.sleep(120)", str(out)],
-        stdout=subprocess.PIPE,
-        text=True,
+        [sys.executable, "-c", HOLD, str(out), str(campaign)], stdout=subprocess.PIPE, text=True
     )
     try:
         assert holder.stdout.readline().strip() == "held"
         assert main(argv(scenario, out, "--resume")) == 2
         assert one_line(capsys) == f"{out}: run folder in use by process {holder.pid}"
-        assert main(["falsify", str(scenario), "--out", str(out / "iter-01" / "falsify")]) == 2
+        assert main(["falsify", str(scenario), "--out", str(campaign), "--resume"]) == 2
+        assert one_line(capsys) == f"{campaign}: run folder in use by process {holder.pid}"
     finally:
         holder.kill()
         holder.wait()
