@@ -52,14 +52,14 @@ def run(args: argparse.Namespace) -> int:
         raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
     scenario = load(args.scenario)
     model = load_model(args.model) if args.model else None
-    if model is not None:
-        _note_model_inputs(args.model, model, scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
     progress = SynthesisProgress(scenario.synthesize.iterations)
     try:
         result = synthesize(scenario, model, controller, seed=args.seed, progress=progress)
     finally:
         progress.close()
+    if model is not None:  # a model the synthesis accepted: its outputs are the scenario's
+        _note_model_inputs(args.model, model, scenario)
     record = result.to_json(scenario)
     path = out / "synthesis.json"
     write_json(path, record)

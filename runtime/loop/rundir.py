@@ -88,7 +88,8 @@ class RunDir:
 
 
 def _changed_files(stored: Any, now: Any) -> str:
-    """ " (changed: FILE, ...)" for two input-digest records, or "" when there is none."""
+    """Words naming the inputs (by their names in check.json) that differ between two
+    input-digest records; "" when none does."""
     if not isinstance(stored, dict) or not isinstance(now, dict):
         return ""
     changed = sorted(k for k in set(stored) | set(now) if stored.get(k) != now.get(k))

@@ -58,7 +58,7 @@ def test_an_edited_import_is_refused_on_resume_naming_the_file(run, capsys):
         assert main(argv(scenario, out, "--resume")) == 2
         line = one_line(capsys)
         assert line.startswith(f"{out}: cannot resume, the stored run differs in inputs")
-        assert line.endswith(f"(changed since it started: {mtl})")
+        assert line.endswith("(changed since it started: lane.mtl)")  # named from the .scn
     finally:
         mtl.write_text(text)
 

@@ -109,4 +109,4 @@ def test_out_must_be_a_folder(tmp_path, capsys):
     path = tmp_path / "file"
     path.write_text("x")
     assert main(["synth", TOY, "--out", str(path)]) == 2
-    assert "is not a folder" in capsys.readouterr().err
+    assert capsys.readouterr().err == f"--out: {path} is a file, not a folder\n"
