@@ -15,14 +15,13 @@ input with a one-line error.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.files import output_file, output_folder
+from cegis.files import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,34 +63,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
+    from cegis.api.loop import learn
     from cegis.runtime.learning.describe import describe
-    from cegis.runtime.learning.learn import fit_model
-    from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
-    from cegis.runtime.surrogate.error_model import ErrorModel
 
-    out = output_file(args.out, "--out")
-    runs = [read_run(folder) for folder in _distinct(args.runs)]
-    scenario, notes = run_scenario(runs, args.scenario)
-    for note in notes:
-        print(note, file=sys.stderr)
-    progress = _progress("replaying safe samples") if args.include_safe else None
-    traces, labels = run_traces(scenario, runs, args.include_safe, progress=progress)
-    if not traces:
-        safe = "" if args.include_safe else " (--include-safe also learns from the safe ones)"
-        raise CegisError(
-            f"{', '.join(args.runs)}: no counterexample traces, nothing to learn from{safe}"
-        )
-    settings = scenario.learn
-    if args.region:
-        settings = dataclasses.replace(settings, region=args.region)
-    folders = [str(r.folder.resolve()) for r in runs]  # readable from any folder
-    model = fit_model(scenario, traces, settings, folders, labels)
-    provenance = dict(model.provenance)
-    provenance["data"] = {**provenance["data"], "include_safe": bool(args.include_safe)}
-    model = ErrorModel(model.outputs, provenance)
-    model.save(out)
+    model = learn(
+        args.runs,
+        out=args.out,
+        scenario=args.scenario,
+        include_safe=args.include_safe,
+        region=args.region,
+        notes=lambda note: print(note, file=sys.stderr),
+        progress=_progress("replaying safe samples") if args.include_safe else None,
+    )
     print(describe(model))
-    print(f"wrote {out}")
+    print(f"wrote {Path(args.out)}")
     return 0
 
 
@@ -159,18 +144,6 @@ def _plot(args: argparse.Namespace) -> int:
     for path in plot_model(model, scenario, out, traces):
         print(f"wrote {path}")
     return 0
-
-
-def _distinct(folders: list[str]) -> list[str]:
-    """The run folders, each once: the same run given twice would count its data twice."""
-    seen: dict[Path, str] = {}
-    for folder in folders:
-        key = Path(folder).resolve()
-        if key in seen:
-            also = f" (also as {seen[key]})" if seen[key] != folder else ""
-            raise CegisError(f"run {folder} is given twice{also}")
-        seen[key] = folder
-    return folders
 
 
 def _progress(what: str):

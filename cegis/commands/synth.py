@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.files import output_folder, write_json
+from cegis.files import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,54 +39,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.api.loop import run_synthesis, scenario_of
     from cegis.commands.values import parse_controller
-    from cegis.lang import load
-    from cegis.runtime.surrogate.error_model import load as load_model
-    from cegis.runtime.synthesis.progress import SynthesisProgress
-    from cegis.runtime.synthesis.search import synthesize
 
     if not Path(args.scenario).is_file():
         raise CegisError(f"{args.scenario}: no such scenario file")
     out = output_folder(args.out, "--out")
     if args.seed is not None and args.seed < 0:
         raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
-    scenario = load(args.scenario)
-    model = load_model(args.model) if args.model else None
+    scenario = scenario_of(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
-    progress = SynthesisProgress(scenario.synthesize.iterations)
-    try:
-        result = synthesize(scenario, model, controller, seed=args.seed, progress=progress)
-    finally:
-        progress.close()
-    if model is not None:  # a model the synthesis accepted: its outputs are the scenario's
-        _note_model_inputs(args.model, model, scenario)
-    record = result.to_json(scenario)
-    path = out / "synthesis.json"
-    write_json(path, record)
-    _print(record, path)
-    return 0 if result.success else 1
-
-
-def _note_model_inputs(path: str, model: Any, scenario: Any) -> None:
-    """A note on stderr when the model was learned from another version of the scenario's
-    files (it is still used: a model of an earlier version may be what the user wants)."""
-    from cegis.runtime.scenario import changed_inputs
-
-    recorded = model.provenance.get("scenario")
-    recorded = recorded if isinstance(recorded, dict) else {}
-    changed = changed_inputs(scenario, recorded.get("inputs"), recorded.get("sha256"))
-    if changed:
-        print(
-            f"note: {path} was learned from another version of the scenario "
-            f"(differing: {', '.join(changed)})",
-            file=sys.stderr,
-        )
+    notes = lambda note: print(note, file=sys.stderr)  # noqa: E731
+    record = run_synthesis(scenario, args.model, controller, args.seed, out, True, notes)
+    record = record.to_json()
+    _print(record, out / "synthesis.json")
+    return 0 if record["status"] == "success" else 1
 
 
 def _print(record: dict[str, Any], path: Path) -> None:
+    from cegis.runtime.synthesis.result import worst_case_lines
+
     controller = ", ".join(f"{k} = {v:g}" for k, v in record["controller"].items())
     print(f"{record['status']}: {controller}")
     print(f"  {record['reason']}")
+    if record["status"] != "success":
+        for line in worst_case_lines(record["worst_case"]):
+            print(f"  {line}")
     print(
         f"  {record['inner_iterations']} inner iterations, {record['scenarios']['attacked']} "
         f"scenarios attacked, {record['scenarios']['checked']} checked, {record['time_s']:.1f} s"
