@@ -398,6 +398,7 @@ def _zeros(x: Any, shape: tuple[int, ...]) -> Any:
 MAX_MODEL_BYTES = 2_000_000
 MAX_REGIONS = 500  # clusters and miss regions over every output
 MAX_INPUTS = 8  # E inputs of one output: a domain box has 2^k corners
+MAX_POINTS = 20_000  # corners and faces of the polytope domains, over every output
 
 
 def _check_shape(path: Path, record: Mapping[str, Any]) -> None:
@@ -406,7 +407,7 @@ def _check_shape(path: Path, record: Mapping[str, Any]) -> None:
     outputs = record.get("outputs")
     if not isinstance(outputs, dict):
         raise CegisError(f'{path}: corrupt error model (no "outputs" object)')
-    regions = 0
+    regions = points = 0
     for name, output in outputs.items():
         for key in ("inputs", "clusters", "miss_regions"):
             if not isinstance(output, dict) or not isinstance(output.get(key), list):
@@ -417,11 +418,25 @@ def _check_shape(path: Path, record: Mapping[str, Any]) -> None:
                 f"{MAX_INPUTS} a model may have"
             )
         regions += len(output["clusters"]) + len(output["miss_regions"])
+        points += sum(_points(region) for region in output["clusters"] + output["miss_regions"])
     if regions > MAX_REGIONS:
         raise CegisError(
             f"{path}: {regions:,} clusters and miss regions, more than the {MAX_REGIONS} a model "
             "may have"
         )
+    if points > MAX_POINTS:
+        raise CegisError(
+            f"{path}: its domains have {points:,} corners and faces, more than the "
+            f"{MAX_POINTS:,} a model may have"
+        )
+
+
+def _points(region: Any) -> int:
+    """The corners and faces a region's domain lists (a box lists none)."""
+    domain = region.get("domain") if isinstance(region, dict) else None
+    if not isinstance(domain, dict):
+        return 0
+    return sum(len(v) for k, v in domain.items() if k in ("A", "corners") and isinstance(v, list))
 
 
 def _check_bands(path: Path, model: ErrorModel) -> None:

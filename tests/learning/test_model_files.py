@@ -11,7 +11,12 @@ from test_model_cli import run_dir  # noqa: F401  (a fixture: a hand-made run fo
 
 from cegis.cli import main
 from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.surrogate.error_model import MAX_INPUTS, MAX_MODEL_BYTES, MAX_REGIONS
+from cegis.runtime.surrogate.error_model import (
+    MAX_INPUTS,
+    MAX_MODEL_BYTES,
+    MAX_POINTS,
+    MAX_REGIONS,
+)
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "loop"))
 from test_check import small_lane  # noqa: E402
@@ -87,6 +92,19 @@ def test_model_files_past_the_limits_are_refused_before_they_are_built(model, ca
     assert one_line(capsys).endswith(
         f"{MAX_REGIONS + 1:,} clusters and miss regions, more than the {MAX_REGIONS} a model "
         "may have"
+    )
+
+    def polytope(output):
+        box = output["clusters"][0]["domain"]
+        corners = [[box["low"][0], box["low"][1]]] * (MAX_POINTS - 1)
+        output["clusters"] = output["clusters"][:1]
+        output["clusters"][0]["domain"] = {"A": [[1, 0], [-1, 0]], "b": [1, 1], "corners": corners}
+
+    edited(model, polytope)
+    assert main(["model", "show", str(model)]) == 2
+    assert one_line(capsys).endswith(
+        f"its domains have {MAX_POINTS + 1:,} corners and faces, more than the {MAX_POINTS:,} "
+        "a model may have"
     )
     edited(model, lambda output: output.update(inputs=["d"] * (MAX_INPUTS + 1)))
     assert main(["model", "show", str(model)]) == 2
