@@ -266,10 +266,8 @@ class _Iteration:
         path = self.folder / "model.json"
         if not path.is_file():
             learn = replace(settings, seed=derived_seed(self.options.seed, self.k, "learn"))
-            runs = [
-                str(self.folder.parent.resolve() / f"iter-{i:02d}" / "falsify")
-                for i in range(1, self.k + 1)
-            ]
+            root = self.root.resolve()  # the model file names its runs from any folder
+            runs = [str(root / f"iter-{i:02d}" / "falsify") for i in range(1, self.k + 1)]
             fit_model(self.scenario, pool, learn, runs).save(path)
         learned = load(path)
         record["counterexamples"] = {"new": len(traces), "total": len(pool)}
