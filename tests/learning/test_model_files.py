@@ -95,8 +95,7 @@ def test_model_files_past_the_limits_are_refused_before_they_are_built(model, ca
     )
 
     def polytope(output):
-        box = output["clusters"][0]["domain"]
-        corners = [[box["low"][0], box["low"][1]]] * (MAX_POINTS - 1)
+        corners = [[0.0, 0.0]] * (MAX_POINTS - 1)  # and two faces: one past the limit
         output["clusters"] = output["clusters"][:1]
         output["clusters"][0]["domain"] = {"A": [[1, 0], [-1, 0]], "b": [1, 1], "corners": corners}
 
