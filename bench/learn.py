@@ -42,8 +42,7 @@ def main() -> int:
 
     folders = [Path(r) for r in args.runs] or [_campaign()]
     runs = [read_run(folder) for folder in folders]
-    path, _ = run_scenario(runs)
-    scenario = load(path)
+    scenario = load(run_scenario(runs))
     traces, _ = run_traces(scenario, runs)
     traces = traces[: args.traces]
     folder = ", ".join(str(f) for f in folders)

@@ -410,6 +410,7 @@ class Scenario:
     falsify: FalsifySettings = FalsifySettings()
     synthesize: SynthesizeSettings = SynthesizeSettings()
     learn: LearnSettings = LearnSettings()
+    imports: tuple[Path, ...] = ()  # the .mtl files it imports, as read
 
     def __post_init__(self) -> None:
         why = episode_problem(self.step, self.horizon)

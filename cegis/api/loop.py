@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import output_file, output_folder
 from cegis.runtime.scenario import Scenario, Value
 
 if TYPE_CHECKING:
@@ -197,8 +198,11 @@ def run_synthesis(
     seed: int | None = None,
     out: str | Path | None = None,
     progress: bool = False,
+    notes: Callable[[str], None] | None = None,
 ) -> SynthesisRecord:
-    """`synthesize` from a checked SI controller (what `cegis synth` calls after parsing)."""
+    """`synthesize` from a checked SI controller (what `cegis synth` calls after parsing);
+    `notes` gets a remark when the model was learned from another version of the scenario's
+    files (it is still used: that may be what the user wants)."""
     from cegis.runtime.surrogate.error_model import ErrorModel
     from cegis.runtime.surrogate.error_model import load as load_model
     from cegis.runtime.synthesis.progress import SynthesisProgress
@@ -206,7 +210,7 @@ def run_synthesis(
 
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise CegisError(f"the seed must be a whole number >= 0, not {seed!r}")
-    folder = None if out is None else _folder(out, "out")
+    folder = None if out is None else output_folder(out, "--out")
     learned = model if isinstance(model, ErrorModel) or model is None else load_model(model)
     shown = SynthesisProgress(scenario.synthesize.iterations) if progress else None
     try:
@@ -214,6 +218,10 @@ def run_synthesis(
     finally:
         if shown is not None:
             shown.close()
+    if learned is not None and notes is not None:  # a model synthesis accepted for scenario
+        name = model if isinstance(model, str | Path) else "the model"
+        for note in _model_notes(name, learned, scenario):
+            notes(note)
     record = SynthesisRecord.from_json(result.to_json(scenario))
     if folder is not None:
         from cegis.files import write_json
@@ -222,11 +230,19 @@ def run_synthesis(
     return record
 
 
-def _folder(path: str | Path, what: str) -> Path:
-    folder = Path(path)
-    if folder.exists() and not folder.is_dir():
-        raise CegisError(f"{what} {folder}: exists and is not a folder")
-    return folder
+def _model_notes(name: str | Path, model: ErrorModel, scenario: Scenario) -> list[str]:
+    """A note when `model` was learned from another version of the scenario's files."""
+    from cegis.runtime.inputs import changed_inputs
+
+    recorded = model.provenance.get("scenario")
+    recorded = recorded if isinstance(recorded, dict) else {}
+    changed = changed_inputs(scenario, recorded.get("inputs"), recorded.get("sha256"))
+    if not changed:
+        return []
+    return [
+        f"note: {name} was learned from another version of the scenario "
+        f"(differing: {', '.join(changed)})"
+    ]
 
 
 def learn(
@@ -247,32 +263,47 @@ def learn(
     samples too with `include_safe` (simulated again). With `out`, writes the model file; its
     `to_json()` is that file's record. `notes` gets each remark about the runs."""
     from cegis.runtime.learning.learn import fit_model
-    from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
+    from cegis.runtime.learning.runs import read_run, run_notes, run_scenario, run_traces
     from cegis.runtime.surrogate.error_model import ErrorModel
 
     if isinstance(runs, str | Path):
         runs = [runs]
-    target = None if out is None else Path(out)
-    if target is not None and not target.parent.is_dir():
-        raise CegisError(f"--out {target}: no folder {target.parent}")
-    read = [read_run(folder) for folder in runs]
-    path, remarks = run_scenario(read, None if scenario is None else str(scenario))
-    loaded = scenario_of(path)
+    target = None if out is None else output_file(out, "--out")
+    read = [read_run(folder) for folder in _distinct([str(r) for r in runs])]
+    loaded = scenario_of(run_scenario(read, None if scenario is None else str(scenario)))
+    remarks = run_notes(loaded, read)
     for remark in remarks:
         (notes or (lambda _: None))(remark)
     traces, labels = run_traces(loaded, read, include_safe, progress=progress)
+    if not traces:
+        safe = "" if include_safe else " (--include-safe also learns from the safe ones)"
+        shown = ", ".join(str(r) for r in runs)
+        raise CegisError(f"{shown}: no counterexample traces, nothing to learn from{safe}")
     settings = loaded.learn
     if region:
         settings = dataclasses.replace(settings, region=region)
     if folds is not None:
         settings = dataclasses.replace(settings, folds=folds)
-    model = fit_model(loaded, traces, settings, [str(r.folder) for r in read], labels)
+    folders = [str(r.folder.resolve()) for r in read]  # readable from any working folder
+    model = fit_model(loaded, traces, settings, folders, labels)
     provenance = dict(model.provenance)
     provenance["data"] = {**provenance["data"], "include_safe": bool(include_safe)}
     model = ErrorModel(model.outputs, provenance)
     if target is not None:
         model.save(target)
     return model
+
+
+def _distinct(folders: list[str]) -> list[str]:
+    """The run folders, each once: the same run given twice would count its data twice."""
+    seen: dict[Path, str] = {}
+    for folder in folders:
+        key = Path(folder).resolve()
+        if key in seen:
+            also = f" (also as {seen[key]})" if seen[key] != folder else ""
+            raise CegisError(f"run {folder} is given twice{also}")
+        seen[key] = folder
+    return folders
 
 
 @dataclass(frozen=True)
@@ -284,6 +315,7 @@ class CheckResult(_Record):
     format: str
     version: int
     scenario: str
+    scenario_from_run: str
     name: str
     scenario_sha256: str
     seed: int
@@ -326,7 +358,8 @@ def check(
     loaded = scenario_of(scenario)
     if max_iterations < 1:
         raise CegisError(f"--max-iterations must be at least 1, got {max_iterations}")
-    folder = Path(out or f"runs/{loaded.name}-{time.strftime('%Y%m%d-%H%M%S')}")
+    default = f"runs/{loaded.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    folder = output_folder(default if out is None else out, "--out")
     options = CheckOptions(seed, max_iterations, Execution(executor, workers, scheduler), resume)
     record = algorithm_1(loaded, folder, options, on_phase)
     if report:

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from cegis.runtime.report.html import REPORT, write_report
 
     scenario = _load(args.scenario)
-    if args.resume and not args.out:
+    if args.resume and args.out is None:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
     cap = 10 if args.max_iterations is None else args.max_iterations
     if not (args.prove >= 0 and args.prove < float("inf")):

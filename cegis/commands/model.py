@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -90,7 +91,7 @@ def _show(args: argparse.Namespace) -> int:
     from cegis.lang import load as load_scenario
     from cegis.runtime.learning.coverage import coverage
     from cegis.runtime.learning.describe import describe
-    from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
+    from cegis.runtime.learning.runs import read_run, run_notes, run_scenario, run_traces
     from cegis.runtime.surrogate.error_model import load
 
     if args.include_safe and not args.against:
@@ -99,9 +100,8 @@ def _show(args: argparse.Namespace) -> int:
     covered = None
     if args.against:
         run = read_run(args.against)
-        path, notes = run_scenario([run])
-        scenario = load_scenario(path)
-        for note in notes:
+        scenario = load_scenario(run_scenario([run]))
+        for note in run_notes(scenario, [run]):
             print(note, file=sys.stderr)
         progress = _progress("replaying safe samples") if args.include_safe else None
         traces, labels = run_traces(scenario, [run], args.include_safe, progress=progress)
@@ -132,6 +132,7 @@ def _plot(args: argparse.Namespace) -> int:
     from cegis.runtime.learning.runs import read_run, run_traces
     from cegis.runtime.surrogate.error_model import load
 
+    out = output_folder(args.out, "--out")
     model = load(args.model)
     source = model.provenance.get("scenario", {}).get("path")
     if not source or not Path(source).is_file():
@@ -148,7 +149,7 @@ def _plot(args: argparse.Namespace) -> int:
         traces, _ = run_traces(
             scenario, [read_run(f) for f in present], include_safe, None, progress
         )
-    for path in plot_model(model, scenario, args.out, traces):
+    for path in plot_model(model, scenario, out, traces):
         print(f"wrote {path}")
     return 0
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from cegis.diagnostics import CegisError
@@ -17,8 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from cegis.lang import load
-    from cegis.runtime.loop.rundir import read_result
-    from cegis.runtime.report.html import write_report
+    from cegis.runtime.loop.rundir import scenario_path
+    from cegis.runtime.report.html import scenario_notes, write_report
 
     root = Path(args.run)
     if not root.is_dir():
@@ -26,10 +27,10 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario:
         if not Path(args.scenario).is_file():
             raise CegisError(f"{args.scenario}: no such scenario file")
-        source = Path(args.scenario)
+        scenario = load(args.scenario)
     else:
-        source = Path(read_result(root)["scenario"])
-        if not source.is_file():
-            raise CegisError(f"{source}: the run's scenario file is gone (pass --scenario)")
-    print(f"wrote {write_report(root, load(source))}")
+        scenario = load(scenario_path(root))
+    for note in scenario_notes(root, scenario):
+        print(note, file=sys.stderr)
+    print(f"wrote {write_report(root, scenario)}")
     return 0

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
+from cegis.files import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,14 +44,14 @@ def run(args: argparse.Namespace) -> int:
 
     if not Path(args.scenario).is_file():
         raise CegisError(f"{args.scenario}: no such scenario file")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CegisError(f"--out {out}: exists and is not a folder")
+    out = output_folder(args.out, "--out")
     if args.seed is not None and args.seed < 0:
         raise CegisError(f"--seed must be a whole number >= 0, not {args.seed}")
     scenario = scenario_of(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
-    record = run_synthesis(scenario, args.model, controller, args.seed, out, True).to_json()
+    notes = lambda note: print(note, file=sys.stderr)  # noqa: E731
+    record = run_synthesis(scenario, args.model, controller, args.seed, out, True, notes)
+    record = record.to_json()
     _print(record, out / "synthesis.json", scenario.step)
     return 0 if record["status"] == "success" else 1
 

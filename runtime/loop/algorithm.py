@@ -16,8 +16,7 @@ flight (a falsification campaign resumes sample by sample).
 
 from __future__ import annotations
 
-import hashlib
-import shutil
+import os
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
@@ -27,10 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from cegis.files import write_json
+from cegis.files import FolderLock, write_json
 from cegis.runtime.falsify.campaign import CampaignConfig
 from cegis.runtime.falsify.run import Execution, falsify
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.inputs import input_digests, scenario_sha256
 from cegis.runtime.learning.coverage import coverage
 from cegis.runtime.learning.data import exact_model
 from cegis.runtime.learning.learn import fit_model
@@ -66,18 +66,17 @@ def derived_seed(seed: int, iteration: int, step: str) -> int:
 
 
 def identity(scenario: Scenario, options: CheckOptions) -> dict[str, Any]:
-    """What a resumed run must match: the scenario's content, the seed, the cap, the version."""
+    """What a resumed run must match: the content of every file the scenario reads (the .scn,
+    its imports, its perception modules' weights and calibration), the seed, the cap, the
+    version."""
     return {
         "scenario": str(Path(scenario.source).resolve()),
-        "scenario_sha256": scenario_digest(scenario),
+        "scenario_sha256": scenario_sha256(scenario),
+        "inputs": input_digests(scenario),
         "seed": options.seed,
         "max_iterations": options.max_iterations,
         "cegis": version("cegis"),
     }
-
-
-def scenario_digest(scenario: Scenario) -> str:
-    return hashlib.sha256(Path(scenario.source).read_bytes()).hexdigest()
 
 
 def check(
@@ -85,17 +84,25 @@ def check(
 ) -> dict[str, Any]:
     """Run (or resume) Algorithm 1 in the folder `out`; returns the result.json record.
 
-    A run that fails before its first simulation is stored (a bad scheduler, an interrupt)
-    removes the folder it made, so that the same command can run again."""
+    Where the episodes run is checked first (a Dask scheduler must answer), and the folder is
+    locked while the run works in it (a second process is refused). A run that fails before
+    its first simulation is stored (an interrupt, say) removes what it wrote (the folder it
+    made, or the contents of the empty folder it was given), so that the same command can run
+    again."""
+    options.execution.preflight()
     run = RunDir(out)
-    made = not run.root.exists()
-    run.prepare(identity(scenario, options), options.resume)
+    existed, fresh = run.root.exists(), run.empty()
+    lock = FolderLock(run.root).acquire()
     try:
+        run.prepare(identity(scenario, options), options.resume)
         return _algorithm_1(scenario, run, options, on_phase or (lambda *_: None))
     except BaseException:
-        if made and not _stored_any(run):
-            shutil.rmtree(run.root, ignore_errors=True)
+        if fresh and not _stored_any(run):
+            lock.release()
+            run.clear(keep_root=existed)
         raise
+    finally:
+        lock.release()
 
 
 def _stored_any(run: RunDir) -> bool:
@@ -110,7 +117,6 @@ def _stored_any(run: RunDir) -> bool:
 def _algorithm_1(
     scenario: Scenario, run: RunDir, options: CheckOptions, tell: Listener
 ) -> dict[str, Any]:
-    started = time.perf_counter()
     controller = scenario.controller.initial()
     model = exact_model(scenario)
     pool: list[Trace] = []
@@ -136,8 +142,8 @@ def _algorithm_1(
         if not changed:
             status, reason = "failure", "model_unchanged"
             break
-    result = _result(scenario, options, status, reason, controller, iterations)
-    result["time_s"] = round(time.perf_counter() - started, 3)
+    result = _result(scenario, options, status, reason, controller, iterations, run)
+    result["time_s"] = _total_time(iterations)
     write_json(run.result, result)
     return result
 
@@ -261,7 +267,8 @@ class _Iteration:
         path = self.run.model(self.k)
         if not path.is_file():
             learn = replace(settings, seed=derived_seed(self.options.seed, self.k, "learn"))
-            runs = [str(self.run.campaign(i)) for i in range(1, self.k + 1)]
+            # the model file names its runs from any working folder
+            runs = [str(self.run.campaign(i).resolve()) for i in range(1, self.k + 1)]
             fit_model(self.scenario, pool, learn, runs).save(path)
         learned = load(path)
         record.counterexamples = {"new": len(traces), "total": len(pool)}
@@ -281,8 +288,20 @@ class _Iteration:
         return learned, changed
 
     def finish(self, record: IterationRecord) -> None:
-        write_json(self.run.summary(self.k), record.to_json())
+        """Write the iteration's record; a resumed run keeps the times its first run measured."""
+        path = self.run.summary(self.k)
+        stored = read_json(path)
+        if isinstance(stored, dict) and isinstance(stored.get("times"), dict):
+            record.times = stored["times"]
+        write_json(path, record.to_json())
         self.tell("done", self.k, record)
+
+
+def _total_time(iterations: list[IterationRecord]) -> float:
+    """The run's time (s): the sum of its steps' times, each as measured when it ran, so that
+    a resume neither loses nor re-measures them."""
+    times = [t for it in iterations for t in it.times.values() if isinstance(t, int | float)]
+    return round(sum(times), 3)
 
 
 def _result(
@@ -292,6 +311,7 @@ def _result(
     reason: str,
     controller: Mapping[str, float],
     iterations: list[IterationRecord],
+    run: RunDir,
 ) -> dict[str, Any]:
     template = scenario.controller
     last_model = next((it.model["path"] for it in reversed(iterations) if it.model), None)
@@ -299,9 +319,10 @@ def _result(
     return {
         "format": "cegis-check",
         "version": 1,
-        "scenario": str(scenario.source),
+        "scenario": str(Path(scenario.source).resolve()),
+        "scenario_from_run": os.path.relpath(Path(scenario.source).resolve(), run.root.resolve()),
         "name": scenario.name,
-        "scenario_sha256": scenario_digest(scenario),
+        "scenario_sha256": scenario_sha256(scenario),
         "seed": options.seed,
         "max_iterations": options.max_iterations,
         "status": status,

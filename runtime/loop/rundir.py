@@ -12,17 +12,20 @@
 The loop and the report reach these files through RunDir.
 
 Every file is written whole or not at all (a temporary file renamed into place), so a run killed
-at any moment resumes from the last file that exists.
+at any moment resumes from the last file that exists. While a process works in the folder it
+holds DIR/.lock (cegis.files.FolderLock): a second process is refused, a killed one's file is not
+a lock.
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 from typing import Any
 
 from cegis.diagnostics import CegisError
-from cegis.files import write_json
+from cegis.files import LOCK, write_json
 from cegis.runtime.falsify.store import STORE
 
 CONFIG = "check.json"
@@ -39,12 +42,54 @@ def read_json(path: Path) -> Any | None:
         raise CegisError(f"{path}: not a cegis run file ({error})") from None
 
 
+#: The fields of result.json a reader relies on, and their types.
+_RESULT_FIELDS: dict[str, type] = {
+    "name": str,
+    "scenario": str,
+    "scenario_sha256": str,
+    "status": str,
+    "reason": str,
+    "seed": int,
+    "max_iterations": int,
+    "controller": dict,
+    "controller_units": dict,
+    "iterations": list,
+    "simulations": int,
+    "counterexamples": int,
+}
+_ITERATION_FIELDS: dict[str, type] = {"iteration": int, "controller": dict, "synthesis": dict}
+
+
 def read_result(root: Path) -> dict[str, Any]:
-    """DIR/result.json of a finished check run; a CegisError when there is none."""
-    result = read_json(root / RESULT)
+    """DIR/result.json, checked to be a finished check run's record: a file of another shape
+    is a one-line CegisError saying which field is wrong."""
+    path = root / RESULT
+    result = read_json(path)
     if result is None:
         raise CegisError(f"{root}: no {RESULT} (not a finished cegis check run)")
+    if not isinstance(result, dict) or result.get("format") != "cegis-check":
+        raise CegisError(f'{path}: not a cegis check result (no "format": "cegis-check")')
+    for key, kind in _RESULT_FIELDS.items():
+        if not isinstance(result.get(key), kind):
+            raise CegisError(f"{path}: not a cegis check result ({key!r} missing or wrong)")
+    for k, it in enumerate(result["iterations"], 1):
+        if not isinstance(it, dict) or any(
+            not isinstance(it.get(key), kind) for key, kind in _ITERATION_FIELDS.items()
+        ):
+            raise CegisError(f"{path}: iteration {k} is not an iteration record")
     return result
+
+
+def scenario_path(root: Path, result: dict[str, Any] | None = None) -> Path:
+    """The .scn file a run was made with: where result.json records it (an absolute path), or
+    where it lies relative to the run folder (a folder moved or copied with its scenario)."""
+    result = result or read_result(root)
+    recorded = Path(result["scenario"])
+    beside = result.get("scenario_from_run")
+    for source in (recorded, root / beside if isinstance(beside, str) else None):
+        if source is not None and source.is_file():
+            return source
+    raise CegisError(f"{recorded}: the run's scenario file is gone (pass --scenario)")
 
 
 class RunDir:
@@ -90,7 +135,7 @@ class RunDir:
         if stored is None:
             if resume:
                 raise CegisError(f"{self.root}: no check run to resume (no {CONFIG})")
-            if self.root.exists() and any(self.root.iterdir()):
+            if not self.empty():
                 raise CegisError(
                     f"{self.root} already exists and is not empty; choose another --out"
                 )
@@ -105,4 +150,30 @@ class RunDir:
             keys = sorted(k for k in set(stored) | set(config) if stored.get(k) != config.get(k))
             raise CegisError(
                 f"{self.root}: cannot resume, the stored run differs in {', '.join(keys)}"
+                + _changed_files(stored.get("inputs"), config.get("inputs"))
             )
+
+    def empty(self) -> bool:
+        """Whether the folder holds nothing but its lock (or does not exist)."""
+        return not self.root.exists() or all(p.name == LOCK for p in self.root.iterdir())
+
+    def clear(self, keep_root: bool) -> None:
+        """Remove what a run that stored nothing wrote: the whole folder, or (when the user
+        named an existing empty folder) everything in it."""
+        if not keep_root:
+            shutil.rmtree(self.root, ignore_errors=True)
+            return
+        for part in self.root.iterdir():
+            if part.is_dir() and not part.is_symlink():
+                shutil.rmtree(part, ignore_errors=True)
+            else:
+                part.unlink(missing_ok=True)
+
+
+def _changed_files(stored: Any, now: Any) -> str:
+    """Words naming the inputs (by their names in check.json) that differ between two
+    input-digest records; "" when none does."""
+    if not isinstance(stored, dict) or not isinstance(now, dict):
+        return ""
+    changed = sorted(k for k in set(stored) | set(now) if stored.get(k) != now.get(k))
+    return f" (changed since it started: {', '.join(changed)})" if changed else ""

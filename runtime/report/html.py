@@ -9,11 +9,13 @@ import math
 from pathlib import Path
 from typing import Any
 
+from cegis.diagnostics import CegisError
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.inputs import changed_inputs
 from cegis.runtime.learning.describe import describe
 from cegis.runtime.loop.classify import CLASSES
 from cegis.runtime.loop.record import IterationRecord
-from cegis.runtime.loop.rundir import RunDir, read_json, read_result
+from cegis.runtime.loop.rundir import CONFIG, RESULT, RunDir, read_json, read_result
 from cegis.runtime.report.plots import plot_progress, plot_traces
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.surrogate.error_model import load
@@ -48,6 +50,19 @@ def write_report(root: str | Path, scenario: Scenario) -> Path:
     it ran (the caller loads it: the one the run recorded, or the user's --scenario)."""
     run = RunDir(root)
     result = read_result(run.root)
+    try:
+        page = _render(run, result, scenario)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as error:
+        raise CegisError(
+            f"{run.root / RESULT}: a cegis check result of the wrong shape "
+            f"({type(error).__name__}: {error})"
+        ) from None
+    path = run.root / REPORT
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+def _render(run: RunDir, result: dict[str, Any], scenario: Scenario) -> str:
     plots = run.root / PLOTS
     plots.mkdir(exist_ok=True)
     iterations = [IterationRecord.from_json(it) for it in result["iterations"]]
@@ -72,18 +87,34 @@ def write_report(root: str | Path, scenario: Scenario) -> Path:
         title = f"Proof on the surrogate (cegis prove): {proof['status'].replace('_', ' ')}{share}"
         images.append((title, run.root / "proof.png"))
     model_images = _model_images(run, scenario, iterations, plots)
-    page = _page(run, result, iterations, images, model_images, scenario.step)
-    path = run.root / REPORT
-    path.write_text(page, encoding="utf-8")
-    return path
+    return _page(run, result, iterations, images, model_images, scenario.step)
+
+
+def scenario_notes(root: Path, scenario: Scenario) -> list[str]:
+    """A note when `scenario` is not the file the run was made with, or the files it reads
+    changed since."""
+    result = read_result(root)
+    config = read_json(root / CONFIG)
+    inputs = config.get("inputs") if isinstance(config, dict) else None
+    changed = changed_inputs(scenario, inputs, result["scenario_sha256"])
+    if not changed:
+        return []
+    return [
+        f"note: the run {root} was made with other inputs than {scenario.source} "
+        f"(differing: {', '.join(changed)}); its traces are drawn with this scenario"
+    ]
 
 
 def _worst_traces(run: RunDir, k: int) -> list[Trace]:
     """Up to WORST_TRACES counterexamples of iteration k, lowest robustness first, or the
     stored worst trace of a campaign that found none."""
-    worst = read_json(run.worst_trace(k))
+    path = run.worst_trace(k)
+    worst = read_json(path)
     if worst is not None:
-        return [Trace.from_json(worst)]
+        try:
+            return [Trace.from_json(worst)]
+        except ValueError as error:
+            raise CegisError(f"{path}: {error}") from None
     store_path = run.store(k)
     if not store_path.is_file():
         return []

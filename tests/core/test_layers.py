@@ -18,14 +18,17 @@ HALVES = {"cegis": ROOT / "cegis", "cegis.lang": ROOT / "lang", "cegis.runtime":
 #: runtime's packages and top-level modules, lowest first. A part imports only parts of lower
 #: layers; parts of one layer are independent of each other.
 LAYERS = (
+    ("interval",),  # interval arithmetic with outward rounding (an algebra of expr and mtl)
     ("settings", "expr", "trace", "progress"),
     ("mtl",),  # formulas and their monitors
     ("scenario",),  # the compiled scenario (its specs are mtl formulas)
     ("cube", "plugin"),  # the parameter cube; what a plugin declares
     ("builtins",),
     ("registry",),
+    ("inputs",),  # the files a run reads (its scenario, imports, modules' data) and digests
     ("surrogate",),  # the model: error model, the one rollout, phi_M's safe set
     ("sim", "synthesis"),  # the simulator (and identify) and synthesis use the model
+    ("proof",),  # interval reachability of synthesis' problem
     ("falsify",),  # campaigns on the simulator
     ("learning",),  # learning the error model from campaigns' counterexamples
     ("loop",),  # Algorithm 1
