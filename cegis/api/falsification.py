@@ -300,9 +300,12 @@ def _problem(objective: Any, space: ParamSpace, specs: Specs, dt: float) -> Func
         raise CegisError(f"the objective must be callable, not {type(objective).__name__}")
     if specs is None:
         return FunctionProblem(objective, space)
+    from cegis.lang import parse_formula
     from cegis.runtime.mtl.formula import Formula
-    from cegis.runtime.mtl.monitor import as_formula
     from cegis.runtime.mtl.samples import check_dt
+
+    def as_formula(formula: str | Formula) -> Formula:
+        return parse_formula(formula) if isinstance(formula, str) else formula
 
     if isinstance(specs, str | Formula):
         return FunctionProblem(objective, space, ("spec",), (as_formula(specs),), check_dt(dt))

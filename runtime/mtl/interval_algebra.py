@@ -19,7 +19,6 @@ from cegis.runtime import interval as iv
 from cegis.runtime.expr import INTERVAL
 from cegis.runtime.interval import Interval
 from cegis.runtime.mtl.formula import Formula, Predicate
-from cegis.runtime.mtl.monitor import as_formula
 from cegis.runtime.mtl.numpy_algebra import NumpyAlgebra
 from cegis.runtime.mtl.samples import check_dt
 from cegis.runtime.mtl.semantics import Algebra, robustness_signals
@@ -68,10 +67,9 @@ class IntervalAlgebra(Algebra):
         return Interval.of(value).broadcast_to(shape)
 
 
-def robustness(formula: str | Formula, signals: Mapping[str, Any], dt: float = 1.0) -> Interval:
+def robustness(formula: Formula, signals: Mapping[str, Any], dt: float = 1.0) -> Interval:
     """An interval [..., n] holding the robustness at every sample of every trace inside the
     signals' intervals (`Interval`s, or plain arrays for exactly known ones, shaped [..., n])."""
-    formula = as_formula(formula)
     dt = check_dt(dt)
     env = {name: Interval.of(values) for name, values in signals.items()}
     shape = np.broadcast_shapes(*(v.shape for v in env.values()))
