@@ -124,9 +124,9 @@ def worst_case_lines(worst: dict[str, Any], step: float) -> list[str]:
                 ups = [s["band"][1] for s in segments]
                 at = sorted({round(s["position"], 2) for s in segments})
                 where = f"{at[0]:.2f}" if len(at) == 1 else f"{at[0]:.2f}..{at[-1]:.2f}"
-                out.append(
-                    f"  {output}: cluster {cluster} at {when}, band {min(lows):.3g}..{max(ups):.3g}"
-                    f" played at position {where}"
+                out.append(  # numbered from 1, as `cegis model show` numbers them
+                    f"  {output}: cluster {cluster + 1} at {when}, band "
+                    f"{min(lows):.3g}..{max(ups):.3g} played at position {where}"
                 )
     return out
 

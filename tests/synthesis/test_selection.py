@@ -40,4 +40,4 @@ def test_an_infeasible_synthesis_names_the_spec_time_and_clusters_that_block_it(
     played = [s for s in segments if s["cluster"] == 0]
     assert played and played[0]["band"] == pytest.approx([-0.25, 0.25])
     text = "\n".join(worst_case_lines(record, scenario.step))
-    assert record["spec"] in text and "cluster 0" in text and "violated from t =" in text
+    assert record["spec"] in text and "cluster 1 at" in text and "violated from t =" in text
