@@ -373,7 +373,7 @@ class Setting:
 @dataclass(frozen=True)
 class SettingsDecl:
     span: Span
-    kind: str  # "falsify", "synthesize" or "learn"
+    kind: str  # "falsify", "synthesize", "learn" or "certify"
     settings: tuple[Setting, ...]
 
 

@@ -358,6 +358,9 @@ class _Builder(Transformer):
     def learn_decl(self, meta, children):
         return ast.SettingsDecl(self.stmt(meta, children), "learn", tuple(children))
 
+    def certify_decl(self, meta, children):
+        return ast.SettingsDecl(self.stmt(meta, children), "certify", tuple(children))
+
     def _head(self, meta: Any, keyword: str) -> Span:
         return Span(self.file, meta.line, meta.column, meta.line, meta.column + len(keyword))
 

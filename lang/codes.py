@@ -28,7 +28,7 @@ CODES: dict[str, str] = {
     "E219": "E(...) used other than as the error term of a perception relation",
     "E220": "unknown spec",
     "E221": "a required spec reads a signal the scenario (or surrogate) does not define",
-    "E222": "unknown falsify, synthesize or learn setting",
+    "E222": "unknown falsify, synthesize, learn or certify setting",
     "E301": "unknown unit",
     "E302": "inconsistent units",
     "E303": "a number where a condition is needed, or the reverse",

@@ -85,7 +85,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             self._observe(node)
         surrogate = self._surrogate(first.get(ast.SurrogateDecl))
         phi_s = self._require_all(of(ast.RequireDecl), step, horizon, surrogate is not None)
-        falsify, synthesize, learn = (
+        falsify, synthesize, learn, certify = (
             settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
         )
 
@@ -141,6 +141,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             falsify=falsify,
             synthesize=synthesize,
             learn=learn,
+            certify=certify,
         )
 
     def _physics_step(self, span: Span, step: float) -> float | None:

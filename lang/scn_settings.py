@@ -1,7 +1,7 @@
-"""The `falsify`, `synthesize` and `learn` statements: keys are the fields of the runtime's
-settings dataclasses (an unknown key is an error at its position, with a did-you-mean hint),
-values are checked against each field's declaration (cegis.runtime.settings: choices, min,
-max), so lint refuses every value the run would."""
+"""The `falsify`, `synthesize`, `learn` and `certify` statements: keys are the fields of the
+runtime's settings dataclasses (an unknown key is an error at its position, with a
+did-you-mean hint), values are checked against each field's declaration
+(cegis.runtime.settings: choices, min, max), so lint refuses every value the run would."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ SETTINGS: dict[str, type] = {
     "falsify": sc.FalsifySettings,
     "synthesize": sc.SynthesizeSettings,
     "learn": sc.LearnSettings,
+    "certify": sc.CertifySettings,
 }
 
 

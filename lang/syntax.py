@@ -354,6 +354,7 @@ _FORMS = {
     "falsify": "falsify KEY VALUE, KEY VALUE, ...",
     "synthesize": "synthesize KEY VALUE, KEY VALUE, ...",
     "learn": "learn KEY VALUE, KEY VALUE, ...",
+    "certify": "certify n WORLDS, confidence C",
     "world": "world NAME with PROPERTY VALUE, with ...",
     "perception": "perception MODULE -> OUTPUT",
     "terminate": "terminate after TIME",
@@ -391,7 +392,7 @@ _FOUND = {
 # Words that start a top-level statement: such a line ends any bracket left open above it.
 _STATEMENT_WORDS = re.compile(
     r"(signal|spec|scenario|import|world|step|terminate|param|perception|controller|observe"
-    r"|surrogate|require|falsify|synthesize|learn)\b"
+    r"|surrogate|require|falsify|synthesize|learn|certify)\b"
 )
 
 

@@ -362,6 +362,17 @@ class LearnSettings:
 
 
 @dataclass(frozen=True)
+class CertifySettings:
+    """The statistical certificate of a controller (`certify` line, `cegis certify`): `n`
+    worlds drawn i.i.d. from the parameter distributions, the exact one-sided Clopper-Pearson
+    bound on the violation probability at `confidence`. A successful `cegis check` ends with
+    one; `n` 0 turns that off."""
+
+    n: int = field(default=1000, metadata={"min": 0, "max": 1_000_000})
+    confidence: float = field(default=0.95, metadata={"min": 0.5, "max": 0.9999})
+
+
+@dataclass(frozen=True)
 class Scenario:
     """Everything a campaign or a synthesis problem needs, checked and in SI units."""
 
@@ -381,6 +392,7 @@ class Scenario:
     falsify: FalsifySettings = FalsifySettings()
     synthesize: SynthesizeSettings = SynthesizeSettings()
     learn: LearnSettings = LearnSettings()
+    certify: CertifySettings = CertifySettings()
 
     def __post_init__(self) -> None:
         why = episode_problem(self.step, self.horizon)

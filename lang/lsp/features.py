@@ -234,7 +234,7 @@ _PERCEPTION = re.compile(r"^\s*perception\s+\w*$")
 _REQUIRE = re.compile(r"^\s*require\b[\w\s,]*$")
 _ATTRIBUTE = re.compile(r"\b(\w+)\.\w*$")
 _AGENT_KIND = re.compile(r"\bnew\s+(\w+)")
-_SETTING_LINE = re.compile(r"^\s*(falsify|synthesize|learn)\s(.*)$")
+_SETTING_LINE = re.compile(r"^\s*(falsify|synthesize|learn|certify)\s(.*)$")
 _AFTER_QUANTITY = re.compile(r"((?<![\w.])\d+\.?\d*(?:[eE][-+]?\d+)?|[)\]])[ \t]*[A-Za-z_]*$")
 
 
@@ -249,9 +249,10 @@ def completion(
     """What can be typed at the end of `line_text` (the line up to the cursor).
 
     After `world`, `new` and `perception`: the registry's names; after `require`: the specs in
-    scope; on a `falsify`/`synthesize`/`learn` line: its setting keys (and a key's choices after
-    it); after `<name>.`: that agent's (or world object's) observables; in a comment: nothing;
-    elsewhere the keywords, the names in scope and the expression functions, led by the `units`
+    scope; on a settings line (`falsify`, `synthesize`, `learn`, `certify`): its keys (and a
+    key's choices after it); after `<name>.`: that agent's (or world object's) observables; in a
+    comment: nothing; elsewhere the keywords, the names in scope and the expression functions,
+    led by the `units`
     (name -> meaning) right after a number or a closing bracket.
     """
     if "#" in line_text:

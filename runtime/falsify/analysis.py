@@ -1,5 +1,6 @@
-"""Reading an error table: violation rate with a Clopper-Pearson interval, a shallow decision
-tree over the parameters printed as rules in the declared units, and CSV export."""
+"""Reading an error table: violation rate with a Clopper-Pearson interval (and the exact
+statistics of a certificate: a one-sided Clopper-Pearson bound, McNemar's exact test), a shallow
+decision tree over the parameters printed as rules in the declared units, and CSV export."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import csv
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +48,23 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     low = 0.0 if k == 0 else float(beta.ppf(alpha / 2, k, n - k + 1))
     high = 1.0 if k == n else float(beta.ppf(1 - alpha / 2, k + 1, n - k))
     return low, high
+
+
+def clopper_pearson_upper(k: int, n: int, confidence: float = 0.95) -> float:
+    """The exact one-sided upper bound U on a binomial probability p from k successes in n
+    trials: P(p <= U) >= `confidence` whatever p is (k = 0 gives 1 - (1 - confidence)^(1/n))."""
+    if n == 0 or k >= n:
+        return 1.0
+    return float(beta.ppf(confidence, k + 1, n - k))
+
+
+def mcnemar_exact(b: int, c: int) -> float:
+    """The exact two-sided McNemar p-value of paired binary outcomes with `b` and `c` discordant
+    pairs: the binomial test of b successes in b + c trials at 1/2, in exact integer arithmetic
+    (1 when there is no discordant pair)."""
+    trials = b + c
+    tail = sum(math.comb(trials, i) for i in range(min(b, c) + 1))
+    return min(1.0, float(Fraction(2 * tail, 2**trials)))
 
 
 def violation_rate(samples: Sequence[Sample], confidence: float = 0.95) -> Rate:

@@ -13,7 +13,12 @@ from cegis.lang.syntax import parse
 from cegis.lang.units import UNITS
 from cegis.runtime.expr import FUNCTIONS
 from cegis.runtime.registry import registry
-from cegis.runtime.scenario import FalsifySettings, LearnSettings, SynthesizeSettings
+from cegis.runtime.scenario import (
+    CertifySettings,
+    FalsifySettings,
+    LearnSettings,
+    SynthesizeSettings,
+)
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "language.md").read_text()
 CODE_SPANS = set(re.findall(r"`([^`\n]+)`", DOC))
@@ -30,7 +35,7 @@ def test_every_function_unit_distribution_and_setting_is_documented():
     assert {f"{name}(" for name in FUNCTIONS} - {w + "(" for w in WORDS} == set()
     assert set(UNITS) - WORDS == set()
     assert set(DISTRIBUTIONS) - WORDS == set()
-    for cls in (FalsifySettings, SynthesizeSettings, LearnSettings):
+    for cls in (FalsifySettings, SynthesizeSettings, LearnSettings, CertifySettings):
         assert {f.name for f in dataclasses.fields(cls)} - WORDS == set()
 
 

@@ -10,7 +10,12 @@ import pytest
 from cegis.lang import analyze
 from cegis.runtime.builtins import BUILTINS
 from cegis.runtime.falsify.samplers import SAMPLERS, register_sampler
-from cegis.runtime.scenario import BUILTIN_SAMPLERS, FalsifySettings, SynthesizeSettings
+from cegis.runtime.scenario import (
+    BUILTIN_SAMPLERS,
+    CertifySettings,
+    FalsifySettings,
+    SynthesizeSettings,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -55,6 +60,13 @@ CASES = [
     ("falsify-budget-0", LANE, "budget 200", "budget 0", "E406", "0"),
     ("synthesize-restarts-0", LANE, "restarts 8", "restarts 0", "E406", "0"),
     ("synthesize-seed-negative", LANE, "restarts 8, seed 0", "restarts 8, seed -2", "E406", "-2"),
+    ("certify-n-negative", LANE, "certify n 1000", "certify n -5", "E406", "-5"),
+    ("certify-n-fraction", LANE, "certify n 1000", "certify n 10.5", "E405", "10.5"),
+    ("certify-n-name", BRAKING, "certify n 1000", "certify n all", "E405", "all"),
+    ("certify-confidence-1", LANE, "confidence 0.95", "confidence 1", "E406", "1"),
+    ("certify-confidence-low", BRAKING, "confidence 0.95", "confidence 0.1", "E406", "0.1"),
+    ("certify-unknown-key", LANE, "certify n 1000", "certify worlds 1000", "E222", "worlds"),
+    ("certify-n-twice", LANE, "certify n 1000", "certify n 1000, n 20", "E202", "n 20"),
 ]  # fmt: skip
 
 
@@ -182,6 +194,6 @@ def test_a_sampler_registered_in_the_program_is_a_choice_and_names_must_parse():
 
 
 def test_every_setting_field_carries_its_declaration():
-    for cls in (FalsifySettings, SynthesizeSettings):
+    for cls in (FalsifySettings, SynthesizeSettings, CertifySettings):
         for f in dataclasses.fields(cls):
             assert f.metadata, f"{cls.__name__}.{f.name} declares nothing lint could check"
