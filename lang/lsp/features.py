@@ -252,8 +252,7 @@ def completion(
     scope; on a settings line (`falsify`, `synthesize`, `learn`, `certify`): its keys (and a
     key's choices after it); after `<name>.`: that agent's (or world object's) observables; in a
     comment: nothing; elsewhere the keywords, the names in scope and the expression functions,
-    led by the `units`
-    (name -> meaning) right after a number or a closing bracket.
+    led by the `units` (name -> meaning) right after a number or a closing bracket.
     """
     if "#" in line_text:
         return []
