@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "identify": ("identify", "measure how well the surrogate dynamics match the simulator"),
     "train-perception": ("train_perception", "train a perception network on rendered frames"),
     "falsify": ("falsify", "search the parameter space for counterexamples of a controller"),
+    "certify": ("certify", "bound a controller's violation probability on i.i.d. simulated worlds"),
     "report": ("report", "render the HTML report of a check run again from its folder"),
     "model": ("model", "learn the perception error model from falsification runs; show, plot it"),
     "synth": ("synth", "synthesize controller parameters robust to the perception error model"),

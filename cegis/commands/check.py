@@ -1,8 +1,9 @@
 """`cegis check SCENARIO`: Algorithm 1 end to end, with a run folder that survives a crash.
 
 Synthesize controller parameters on the surrogate, falsify them on the simulator, learn the
-perception model from every counterexample so far, repeat. Writes DIR/result.json, one folder
-per iteration, and DIR/report.html. Exit 0: success (the falsifier found nothing), 1: failure
+perception model from every counterexample so far, repeat; a success ends with a statistical
+certificate of the final controller (DIR/certificate). Writes DIR/result.json, one folder per
+iteration, and DIR/report.html. Exit 0: success (the falsifier found nothing), 1: failure
 (synthesis infeasible, model unchanged, or the iteration cap), 2: bad input, 3: no verdict
 (some simulations failed and none found a counterexample).
 """
@@ -15,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cegis.commands.values import add_execution_arguments, seed
+from cegis.commands.values import add_execution_arguments, load_scenario, seed
 from cegis.diagnostics import CegisError
 from cegis.runtime.loop.rundir import model_regions
 
@@ -30,15 +31,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--max-iterations", type=int, help="cap on the loop's iterations (default: 10)"
     )
+    parser.add_argument(
+        "--certify",
+        metavar="N",
+        type=int,
+        help="worlds of a success's certificate (default: the scenario's certify n; 0: none)",
+    )
     add_execution_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.runtime.falsify.certify import describe
     from cegis.runtime.falsify.run import Execution
     from cegis.runtime.loop.algorithm import CheckOptions, check
     from cegis.runtime.report.html import write_report
+    from cegis.runtime.scenario import CertifySettings
+    from cegis.runtime.settings import check_fields
 
-    scenario = _load(args.scenario)
+    scenario = load_scenario(args.scenario)
     if args.resume and not args.out:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
     first_seed = 0 if args.seed is None else args.seed
@@ -48,7 +58,9 @@ def run(args: argparse.Namespace) -> int:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     out = Path(args.out or f"runs/{scenario.name}-{stamp}")
     execution = Execution(args.executor, args.workers, args.scheduler)
-    options = CheckOptions(first_seed, cap, execution, args.resume)
+    if args.certify is not None:
+        check_fields(CertifySettings(n=args.certify), lambda name: "--certify")
+    options = CheckOptions(first_seed, cap, execution, args.resume, args.certify)
     table = _Table(scenario)
     result = check(scenario, out, options, table)
     report = write_report(out)
@@ -57,17 +69,12 @@ def run(args: argparse.Namespace) -> int:
         f"iterations, {result['simulations']} simulations, "
         f"{result['counterexamples']} counterexamples"
     )
+    if "certificate" in result:
+        for line in describe(result["certificate"], result["controller_units"]):
+            print(line)
     print(f"wrote {out / 'result.json'}, {report}")
     sys.stdout.flush()
     return EXIT[result["status"]]
-
-
-def _load(path: str) -> Any:
-    if not Path(path).is_file():
-        raise CegisError(f"{path}: no such scenario file")
-    from cegis.lang import load
-
-    return load(path)
 
 
 class _Table:
@@ -78,7 +85,7 @@ class _Table:
         self.header = False
 
     def __call__(self, phase: str, k: int, record: dict[str, Any]) -> None:
-        if phase in ("synthesis", "falsification", "learning"):
+        if phase in ("synthesis", "falsification", "learning", "certification"):
             print(f"iteration {k}: {phase}", file=sys.stderr, flush=True)
         elif phase == "done":
             self._row(record)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from cegis.cli import NO_VERDICT
-from cegis.commands.values import add_execution_arguments, seed
+from cegis.commands.values import add_execution_arguments, camera_size, load_scenario, seed
 from cegis.diagnostics import CegisError
 from cegis.files import output_folder
 
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from cegis.runtime.falsify.campaign import CampaignConfig
     from cegis.runtime.falsify.run import Execution, falsify
 
-    scenario = _load(args.scenario)
+    scenario = load_scenario(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
     settings = scenario.falsify
     config = CampaignConfig(
@@ -69,33 +69,10 @@ def run(args: argparse.Namespace) -> int:
     out = output_folder(args.out or f"runs/{scenario.name}-falsify-{stamp}", "--out")
     if args.resume and not (out / "store.sqlite").exists():
         raise CegisError(f"{out}: no campaign to resume (no store.sqlite)")
-    execution = Execution(args.executor, args.workers, args.scheduler, _camera(args.camera))
+    execution = Execution(args.executor, args.workers, args.scheduler, camera_size(args.camera))
     result, summary = falsify(scenario, controller, out, config, execution, args.resume)
     _print_summary(summary, result.min_robustness, out)
     return {"falsified": 1, "not falsified": 0}.get(result.verdict, NO_VERDICT)
-
-
-def _load(path: str) -> Any:
-    if not Path(path).is_file():
-        raise CegisError(f"{path}: no such scenario file")
-    from cegis.lang import load
-
-    return load(path)
-
-
-def _camera(text: str | None) -> tuple[int, int] | None:
-    """`WxH`, in the range every camera module accepts (cegis.runtime.builtins)."""
-    from cegis.runtime.builtins import CAMERA_OPTIONS
-
-    if text is None:
-        return None
-    width, sep, height = text.lower().partition("x")
-    if not (sep and width.isdigit() and height.isdigit()):
-        raise CegisError(f"--camera: {text!r} is not WIDTHxHEIGHT (e.g. 64x48)")
-    size = {"width": int(width), "height": int(height)}
-    for quantity in CAMERA_OPTIONS:
-        quantity.value(size, "--camera")
-    return size["width"], size["height"]
 
 
 def _print_summary(summary: dict[str, Any], best: float, out: Path) -> None:

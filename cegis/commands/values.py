@@ -1,11 +1,12 @@
-"""Values and options given on the command line: seeds, `NAME=VALUE` parameter and controller
-values (declared units), and where episodes run."""
+"""Values and options given on the command line: the scenario file, seeds, `NAME=VALUE`
+parameter and controller values (declared units), where episodes run and at what camera size."""
 
 from __future__ import annotations
 
 import argparse
 import math
 from collections.abc import Iterable
+from pathlib import Path
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Scenario, Value
@@ -39,6 +40,30 @@ def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
     )
+
+
+def load_scenario(path: str) -> Scenario:
+    """The checked scenario in the .scn file `path` (a missing file is one line, exit 2)."""
+    if not Path(path).is_file():
+        raise CegisError(f"{path}: no such scenario file")
+    from cegis.lang import load
+
+    return load(path)
+
+
+def camera_size(text: str | None) -> tuple[int, int] | None:
+    """`WxH`, in the range every camera module accepts (cegis.runtime.builtins)."""
+    from cegis.runtime.builtins import CAMERA_OPTIONS
+
+    if text is None:
+        return None
+    width, sep, height = text.lower().partition("x")
+    if not (sep and width.isdigit() and height.isdigit()):
+        raise CegisError(f"--camera: {text!r} is not WIDTHxHEIGHT (e.g. 64x48)")
+    size = {"width": int(width), "height": int(height)}
+    for quantity in CAMERA_OPTIONS:
+        quantity.value(size, "--camera")
+    return size["width"], size["height"]
 
 
 def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:

@@ -7,6 +7,7 @@
         classify the counterexamples; did any leave the model? (none did: model_unchanged)
         Xi* <- Xi* + counterexamples; model <- learn(Xi*)
     until max_iterations                                     (failure: max_iterations)
+    on success: certify p on N i.i.d. worlds, the first p as the positive control
 
 Every step reads its inputs from the run folder and writes its output there before the next step
 starts (see rundir), so the loop always continues from what is on disk: a resumed run and an
@@ -29,10 +30,11 @@ import numpy as np
 
 from cegis.files import write_json
 from cegis.runtime.falsify.campaign import CampaignConfig
+from cegis.runtime.falsify.certify import CertifyConfig, certificate_seed, certify
 from cegis.runtime.falsify.run import Execution, falsify
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.loop.classify import classify, count
-from cegis.runtime.loop.rundir import RESULT, RunDir, read_json
+from cegis.runtime.loop.rundir import CERTIFICATE_DIR, RESULT, RunDir, read_json
 from cegis.runtime.scenario import Scenario
 from cegis.runtime.sim.episode import run_episode
 from cegis.runtime.surrogate.coverage import coverage
@@ -50,12 +52,17 @@ Listener = Callable[[str, int, dict[str, Any]], None]
 @dataclass(frozen=True)
 class CheckOptions:
     """What a check run needs besides the scenario. `seed` and `max_iterations` define the run's
-    results; `execution` only where the episodes run."""
+    results; `execution` only where the episodes run. `certify` overrides the scenario's
+    certificate size (0: no certificate)."""
 
     seed: int = 0
     max_iterations: int = 10
     execution: Execution = Execution()
     resume: bool = False
+    certify: int | None = None
+
+    def certificate_worlds(self, scenario: Scenario) -> int:
+        return scenario.certify.n if self.certify is None else self.certify
 
 
 def derived_seed(seed: int, iteration: int, step: str) -> int:
@@ -71,6 +78,7 @@ def identity(scenario: Scenario, options: CheckOptions) -> dict[str, Any]:
         "scenario_sha256": scenario_digest(scenario),
         "seed": options.seed,
         "max_iterations": options.max_iterations,
+        "certify": options.certificate_worlds(scenario),
         "cegis": version("cegis"),
     }
 
@@ -136,9 +144,34 @@ def _algorithm_1(
             status, reason = "failure", "model_unchanged"
             break
     result = _result(scenario, options, status, reason, controller, iterations, run)
+    if status == "success" and options.certificate_worlds(scenario):
+        tell("certification", len(iterations), {})
+        result["certificate"] = _certificate(scenario, run, options, controller, iterations)
     result["time_s"] = round(time.perf_counter() - started, 3)
     write_json(run.root / RESULT, result)
     return result
+
+
+def _certificate(
+    scenario: Scenario,
+    run: RunDir,
+    options: CheckOptions,
+    controller: Mapping[str, float],
+    iterations: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """The certificate of the final controller in DIR/certificate, on a seed stream no campaign
+    of the loop uses, with the loop's first controller as the positive control (none when the
+    first controller is the final one)."""
+    template = scenario.controller
+    first = {p.name: iterations[0]["controller"][p.name] * p.scale for p in template.params}
+    config = CertifyConfig(
+        options.certificate_worlds(scenario),
+        scenario.certify.confidence,
+        certificate_seed(options.seed),
+    )
+    against = None if first == dict(controller) else first
+    out = run.root / CERTIFICATE_DIR
+    return certify(scenario, controller, out, config, against, options.execution, resume=True)
 
 
 class _Iteration:

@@ -5,6 +5,8 @@
     DIR/iter-01/falsify/      the campaign's run folder (store.sqlite, samples.csv, ...)
     DIR/iter-01/model.json    the perception model learned from every counterexample so far
     DIR/iter-01/iteration.json  the iteration's summary, written last: the iteration is done
+    DIR/certificate/          a success's certificate (certificate.json, one campaign folder
+                              per controller)
     DIR/result.json           the verdict, written when the loop ends
 
 Every file is written whole or not at all (a temporary file renamed into place), so a run killed
@@ -22,6 +24,7 @@ from cegis.files import write_json
 
 CONFIG = "check.json"
 RESULT = "result.json"
+CERTIFICATE_DIR = "certificate"
 
 
 def read_json(path: Path) -> Any | None:
