@@ -91,8 +91,8 @@ def explain(
     if len(ran) < 2 or labels.all() or not labels.any():
         return []
     x = np.array([[_feature(p, s.params[p.name]) for p in space.params] for s in ran])
-    tree = DecisionTreeClassifier(
-        max_depth=max_depth, min_samples_leaf=max(1, len(ran) // 50), random_state=seed
+    tree = DecisionTreeClassifier(  # scikit-learn takes seeds below 2^32 only
+        max_depth=max_depth, min_samples_leaf=max(1, len(ran) // 50), random_state=seed % 2**32
     ).fit(x, labels)
     inner = tree.tree_
     leaves = tree.apply(x)

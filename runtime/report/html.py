@@ -162,6 +162,7 @@ def _page(
         f'<p class="note">Scenario <code>{e(result["scenario"])}</code> (sha256 '
         f"{e(result['scenario_sha256'][:16])}...), seed {result['seed']}, at most "
         f"{result['max_iterations']} iterations.</p>",
+        *_certificate(result.get("certificate"), units),
         "<h2>Iterations</h2>",
         _iteration_table(result["iterations"]),
         _class_legend(),
@@ -176,6 +177,53 @@ def _page(
         parts.append(_details(it, root))
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+def _certificate(record: dict[str, Any] | None, units: dict[str, str]) -> list[str]:
+    """The certificate of a success: both controllers' violations of the same n i.i.d. worlds,
+    the bound, the paired table and McNemar's exact test."""
+    if record is None:
+        return []
+    n, k, e = record["n"], record["violations"], record["errors"]
+    control = record["against"]
+    specs = ", ".join(f"{html.escape(s)} {c}" for s, c in record["specs"].items())
+    parts = [
+        "<h2>Certificate</h2>",
+        f"<p>The final controller violates a spec in <b>{k} of {n}</b> worlds drawn i.i.d. "
+        f"from the parameter distributions ({e} simulations failed). With "
+        f"{record['confidence'] * 100:g}% confidence its violation probability is at most "
+        f"<b>{record['upper_bound']:.3%}</b> (exact one-sided Clopper-Pearson bound; failed "
+        f"simulations counted as violations). Violations per spec: {specs}.</p>",
+    ]
+    if control is None:
+        parts.append(
+            '<p class="note">No positive control: the loop\'s first controller is its final '
+            "one.</p>"
+        )
+    else:
+        shown = ", ".join(
+            f"{name} = {value:.4g}{' ' + units[name] if units.get(name) else ''}"
+            for name, value in control["controller"].items()
+        )
+        m, paired = control["violations"], control["paired"]
+        parts += [
+            f"<p>Positive control, the first controller (<code>{html.escape(shown)}</code>), on "
+            f"the same worlds: <b>{m} of {n}</b> violate ({m / n:.1%}, against {k / n:.1%}); "
+            f"exact McNemar p = {control['mcnemar_p']:.3g}.</p>",
+            "<table><tr><th></th><th>control violates</th><th>control holds</th></tr>"
+            f"<tr><th>final violates</th><td>{paired['both']}</td>"
+            f"<td>{paired['controller_only']}</td></tr>"
+            f"<tr><th>final holds</th><td>{paired['against_only']}</td>"
+            f"<td>{paired['neither']}</td></tr></table>",
+            '<p class="note">In the paired table a failed simulation counts as a violation of '
+            "the final controller and as none of the control.</p>",
+        ]
+    parts.append(
+        f'<p class="note">Worlds drawn by a <code>random</code> campaign with seed '
+        f"{record['seed']}, a stream no campaign of the loop uses "
+        f"(<code>certificate/</code>).</p>"
+    )
+    return parts
 
 
 def _iteration_table(iterations: list[dict[str, Any]]) -> str:

@@ -91,6 +91,12 @@ def test_rate_excludes_errors_and_rules_recover_the_violating_region():
     assert high == pytest.approx(0.4, abs=0.03)
 
 
+def test_rules_take_every_seed_a_campaign_takes():
+    # A certificate's campaign seed lies above 2^32, where scikit-learn refuses a random_state.
+    assert explain(_table(), SPACE, seed=2**62) == explain(_table(), SPACE, seed=2**62 % 2**32)
+    assert explain(_table(), SPACE, seed=2**62)
+
+
 def test_csv_has_one_row_per_sample_in_declared_units(tmp_path):
     space = ParamSpace((Param("v0", Range(10 / 3.6, 20 / 3.6), "km/h", 1 / 3.6),))
     samples = [Sample(0, {"v0": 5.0}, {"spec": -0.25}), Sample(1, {"v0": 4.0}, {}, "error", "x")]

@@ -15,15 +15,22 @@ from pathlib import Path
 import pytest
 
 from cegis.cli import main
+from cegis.lang import load
+from cegis.runtime.falsify.analysis import clopper_pearson_upper
+from cegis.runtime.falsify.certify import certificate_seed
+from cegis.runtime.falsify.run import Execution
 from cegis.runtime.falsify.store import Store
+from cegis.runtime.loop.algorithm import CheckOptions, _certificate
+from cegis.runtime.loop.rundir import RunDir
 
 ROOT = Path(__file__).resolve().parents[2]
 WALL_CLOCK = {"time_s", "elapsed_s", "times", "synthesis_s", "falsification_s", "learning_s"}
 
 
 def small_lane(folder: Path, perceive: str = "d + E(d, theta)", spec: str | None = None) -> Path:
-    """scenarios/lane.scn with a 64x48 camera, a 12-sample random campaign and a light
-    synthesis budget; `perceive` replaces d_hat's relation, `spec` adds a phi_M-only spec."""
+    """scenarios/lane.scn with a 64x48 camera, a 12-sample random campaign, a light synthesis
+    budget and a 6-world certificate; `perceive` replaces d_hat's relation, `spec` adds a
+    phi_M-only spec."""
     text = (ROOT / "scenarios" / "lane.scn").read_text()
     text = text.replace('import "../specs/lane.mtl"', f'import "{folder / "lane.mtl"}"')
     mtl = (ROOT / "specs" / "lane.mtl").read_text()
@@ -44,6 +51,7 @@ def small_lane(folder: Path, perceive: str = "d + E(d, theta)", spec: str | None
         text,
         flags=re.M,
     )
+    text = re.sub(r"^certify .*$", "certify n 6, confidence 0.9", text, flags=re.M)
     path = folder / "lane.scn"
     path.write_text(text)
     return path
@@ -172,6 +180,55 @@ def _stored(path: Path) -> int:
         return 0
 
 
+CERTIFICATE_FIELDS = {"n", "violations", "errors", "confidence", "upper_bound", "specs", "seed"}
+
+
+def test_a_success_ends_with_a_certificate_in_result_json_and_the_report(tmp_path, capsys):
+    # The case study's final controller as the initial one: the first campaign finds nothing.
+    scenario = small_lane(tmp_path)
+    text = scenario.read_text().replace(
+        "= -0.5, p2 in [-6, 0] = -0.8", "= -3.23, p2 in [-6, 0] = -0.229"
+    )
+    scenario.write_text(text)
+    out = tmp_path / "run"
+    assert main(["check", str(scenario), "--seed", "3", "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["status"] == "success" and len(result["iterations"]) == 1
+    certificate = result["certificate"]
+    assert set(certificate) == CERTIFICATE_FIELDS | {"against"}
+    assert (certificate["n"], certificate["confidence"]) == (6, 0.9)  # the certify line
+    assert certificate["seed"] == certificate_seed(3)
+    assert certificate["seed"] != result["iterations"][0]["falsification"]["seed"]
+    assert certificate["against"] is None  # the first controller is the final one
+    assert certificate == json.loads((out / "certificate" / "certificate.json").read_text())
+    bad = certificate["violations"] + certificate["errors"]
+    assert certificate["upper_bound"] == pytest.approx(clopper_pearson_upper(bad, 6, 0.9))
+    printed = capsys.readouterr().out
+    assert f"certificate: {certificate['violations']} violations of 6 worlds" in printed
+    page = (out / "report.html").read_text()
+    assert "<h2>Certificate</h2>" in page and f"<b>{certificate['violations']} of 6</b>" in page
+
+    off = tmp_path / "off"
+    assert main(["check", str(scenario), "--seed", "3", "--out", str(off), "--certify", "0"]) == 0
+    assert "certificate" not in json.loads((off / "result.json").read_text())
+    assert not (off / "certificate").exists()
+
+
+def test_the_certificate_of_a_check_takes_the_first_controller_as_its_control(tmp_path):
+    scenario = load(small_lane(tmp_path))
+    final = {"p1": -3.23, "p2": -0.229}
+    iterations = [{"controller": {"p1": -0.5, "p2": -0.8}}, {"controller": final}]
+    run = RunDir(tmp_path / "run")
+    options = CheckOptions(seed=4, execution=Execution(workers=2, progress=False), certify=3)
+    record = _certificate(scenario, run, options, final, iterations)
+    assert record["n"] == 3 and record["seed"] == certificate_seed(4)
+    assert record["against"]["controller"] == {"p1": -0.5, "p2": -0.8}
+    assert sum(record["against"]["paired"].values()) == 3
+    for folder in ("controller", "against"):
+        summary = json.loads((run.root / "certificate" / folder / "falsification.json").read_text())
+        assert summary["seed"] == certificate_seed(4) and summary["sampler"] == "random"
+
+
 def test_a_model_that_cannot_change_ends_the_loop(tmp_path):
     # d_hat is declared exact: there is nothing to learn, so the first counterexample ends it.
     scenario = small_lane(tmp_path, perceive="d")
@@ -199,6 +256,7 @@ def test_an_infeasible_synthesis_stops_at_once(tmp_path):
         (["check", "{scenario}", "--resume"], "--resume needs --out"),
         (["check", "{scenario}", "--seed", "-1"], "--seed"),
         (["check", "{scenario}", "--max-iterations", "0"], "--max-iterations"),
+        (["check", "{scenario}", "--certify", "-1"], "--certify must be at least 0, not -1"),
         (["check", "{broken}"], "error[E"),
         (["check", "{no_surrogate}"], "surrogate"),
         (["report", "{tmp}/none"], "no such run folder"),
