@@ -208,7 +208,8 @@ def _certificate(record: dict[str, Any] | None, units: dict[str, str]) -> list[s
         m, paired = control["violations"], control["paired"]
         parts += [
             f"<p>Positive control, the first controller (<code>{html.escape(shown)}</code>), on "
-            f"the same worlds: <b>{m} of {n}</b> violate ({m / n:.1%}, against {k / n:.1%}); "
+            f"the same worlds: <b>{m} of {n}</b> violate ({m / n:.1%}; the final controller "
+            f"{k / n:.1%}); "
             f"exact McNemar p = {control['mcnemar_p']:.3g}.</p>",
             "<table><tr><th></th><th>control violates</th><th>control holds</th></tr>"
             f"<tr><th>final violates</th><td>{paired['both']}</td>"
