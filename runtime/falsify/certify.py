@@ -156,7 +156,7 @@ def describe(record: Mapping[str, Any], units: Mapping[str, str] | None = None) 
         paired = control["paired"]
         lines += [
             f"positive control ({shown}): {control['violations']} violations of {n} "
-            f"({control['violations'] / n:.1%}) against {k} ({k / n:.1%})",
+            f"({control['violations'] / n:.1%}; the controller {k / n:.1%})",
             f"  paired: both violate {paired['both']}, only the controller "
             f"{paired['controller_only']}, only the control {paired['against_only']}, neither "
             f"{paired['neither']}; exact McNemar p = {control['mcnemar_p']:.3g}",
