@@ -68,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     controller = parse_controller(scenario, [args.controller])
     against = None if args.against is None else parse_controller(scenario, [args.against])
     settings = scenario.certify
+    if args.n is None and settings.n == 0:
+        raise CegisError(f"{args.scenario}: its certify line sets n 0 (no certificate); pass --n N")
     config = CertifyConfig(
         n=settings.n if args.n is None else args.n,
         confidence=settings.confidence if args.confidence is None else args.confidence,

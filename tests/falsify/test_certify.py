@@ -216,10 +216,16 @@ def test_a_killed_certificate_resumes_to_the_same_record(scenario, certified, tm
         (["{scenario}", "--controller", "p1=-1", "--resume"], "--resume needs --out"),
         (["{scenario}", "--controller", "p1=-1", "--resume", "--out", "{tmp}"], "no certificate"),
         (["{scenario}", "--controller", "p1=-1", "--camera", "big"], "--camera"),
+        (
+            ["{off}", "--controller", "p1=-1"],
+            "its certify line sets n 0 (no certificate); pass --n",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(scenario, tmp_path, capsys, argv, words):
-    argv = ["certify", *(a.format(scenario=scenario, tmp=tmp_path) for a in argv)]
+    off = tmp_path / "off.scn"
+    off.write_text(scenario.read_text().replace("certify n 1000", "certify n 0"))
+    argv = ["certify", *(a.format(scenario=scenario, tmp=tmp_path, off=off) for a in argv)]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
