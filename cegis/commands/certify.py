@@ -14,8 +14,9 @@ import argparse
 import sys
 import time
 
+from cegis.api.loop import scenario_of
 from cegis.cli import NO_VERDICT
-from cegis.commands.values import add_execution_arguments, camera_size, load_scenario, seed
+from cegis.commands.values import add_execution_arguments, camera_size, seed
 from cegis.diagnostics import CegisError
 from cegis.files import output_folder
 
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from cegis.runtime.falsify.run import Execution
 
-    scenario = load_scenario(args.scenario)
+    scenario = scenario_of(args.scenario)
     controller = parse_controller(scenario, [args.controller])
     against = None if args.against is None else parse_controller(scenario, [args.against])
     settings = scenario.certify

@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from pathlib import Path
 from typing import Any
 
-from cegis.commands.values import add_execution_arguments, load_scenario, seed
+from cegis.api.loop import scenario_of
+from cegis.commands.values import add_execution_arguments, seed
 from cegis.diagnostics import CegisError
 from cegis.runtime.loop.rundir import model_regions
 
@@ -41,40 +40,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cegis.api.loop import check
     from cegis.runtime.falsify.certify import describe
-    from cegis.runtime.falsify.run import Execution
-    from cegis.runtime.loop.algorithm import CheckOptions, check
-    from cegis.runtime.report.html import write_report
-    from cegis.runtime.scenario import CertifySettings
-    from cegis.runtime.settings import check_fields
+    from cegis.runtime.report.html import REPORT
 
-    scenario = load_scenario(args.scenario)
+    scenario = scenario_of(args.scenario)
     if args.resume and not args.out:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
-    first_seed = 0 if args.seed is None else args.seed
     cap = 10 if args.max_iterations is None else args.max_iterations
-    if cap < 1:
-        raise CegisError(f"--max-iterations must be at least 1, got {cap}")
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = Path(args.out or f"runs/{scenario.name}-{stamp}")
-    execution = Execution(args.executor, args.workers, args.scheduler)
-    if args.certify is not None:
-        check_fields(CertifySettings(n=args.certify), lambda name: "--certify")
-    options = CheckOptions(first_seed, cap, execution, args.resume, args.certify)
-    table = _Table(scenario)
-    result = check(scenario, out, options, table)
-    report = write_report(out)
-    print(
-        f"{result['status']} ({result['reason']}) after {len(result['iterations'])} "
-        f"iterations, {result['simulations']} simulations, "
-        f"{result['counterexamples']} counterexamples"
+    result = check(
+        scenario,
+        seed=0 if args.seed is None else args.seed,
+        out=args.out,
+        max_iterations=cap,
+        workers=args.workers,
+        executor=args.executor,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        certify=args.certify,
+        on_phase=_Table(scenario),
     )
-    if "certificate" in result:
-        for line in describe(result["certificate"], result["controller_units"]):
+    print(
+        f"{result.status} ({result.reason}) after {len(result.iterations)} "
+        f"iterations, {result.simulations} simulations, "
+        f"{result.counterexamples} counterexamples"
+    )
+    if result.certificate is not None:
+        for line in describe(result.certificate, result.controller_units):
             print(line)
-    print(f"wrote {out / 'result.json'}, {report}")
+    print(f"wrote {result.out / 'result.json'}, {result.out / REPORT}")
     sys.stdout.flush()
-    return EXIT[result["status"]]
+    return EXIT[result.status]
 
 
 class _Table:
@@ -111,6 +107,11 @@ class _Table:
             f"{_verdict(record)}",
             flush=True,
         )
+        if record["synthesis"]["status"] != "success":
+            from cegis.runtime.synthesis.result import worst_case_lines
+
+            for line in worst_case_lines(record["synthesis"]["worst_case"]):
+                print(f"        {line}", flush=True)
 
 
 def _verdict(record: dict[str, Any]) -> str:

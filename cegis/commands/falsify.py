@@ -13,8 +13,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from cegis.api.loop import scenario_of
 from cegis.cli import NO_VERDICT
-from cegis.commands.values import add_execution_arguments, camera_size, load_scenario, seed
+from cegis.commands.values import add_execution_arguments, camera_size, seed
 from cegis.diagnostics import CegisError
 from cegis.files import output_folder
 
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     from cegis.runtime.falsify.campaign import CampaignConfig
     from cegis.runtime.falsify.run import Execution, falsify
 
-    scenario = load_scenario(args.scenario)
+    scenario = scenario_of(args.scenario)
     controller = parse_controller(scenario, [args.controller] if args.controller else [])
     settings = scenario.falsify
     config = CampaignConfig(

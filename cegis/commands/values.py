@@ -1,12 +1,11 @@
-"""Values and options given on the command line: the scenario file, seeds, `NAME=VALUE`
-parameter and controller values (declared units), where episodes run and at what camera size."""
+"""Values and options given on the command line: seeds, `NAME=VALUE` parameter and controller
+values (declared units), where episodes run and at what camera size."""
 
 from __future__ import annotations
 
 import argparse
 import math
 from collections.abc import Iterable
-from pathlib import Path
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.scenario import Scenario, Value
@@ -40,15 +39,6 @@ def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
     )
-
-
-def load_scenario(path: str) -> Scenario:
-    """The checked scenario in the .scn file `path` (a missing file is one line, exit 2)."""
-    if not Path(path).is_file():
-        raise CegisError(f"{path}: no such scenario file")
-    from cegis.lang import load
-
-    return load(path)
 
 
 def camera_size(text: str | None) -> tuple[int, int] | None:

@@ -210,7 +210,7 @@ def test_a_success_ends_with_a_certificate_in_result_json_and_the_report(tmp_pat
 
     off = tmp_path / "off"
     assert main(["check", str(scenario), "--seed", "3", "--out", str(off), "--certify", "0"]) == 0
-    assert "certificate" not in json.loads((off / "result.json").read_text())
+    assert json.loads((off / "result.json").read_text())["certificate"] is None
     assert not (off / "certificate").exists()
 
 

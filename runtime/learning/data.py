@@ -4,7 +4,7 @@
 x is the E inputs of alpha(x_S(t)) (the model states named in the `E(...)` call, SI) and
 e = y(t) - nominal(alpha(x_S(t))), +inf where the module detected nothing. With region "safe"
 (the default) a trace contributes its samples up to its first exit from phi_M's safe set (the
-same region `cegis identify` counts, see `cegis.runtime.sim.identify.safe_set`): past it phi_M
+same region `cegis identify` counts, see `cegis.runtime.surrogate.safe_set`): past it phi_M
 is already violated, and a car that has left its lane says little about the detector on the
 lane. Region "all" keeps every sample.
 """
@@ -20,8 +20,8 @@ import numpy as np
 from cegis.diagnostics import CegisError
 from cegis.runtime.expr import evaluate
 from cegis.runtime.scenario import PerceptionRelation, Scenario
-from cegis.runtime.sim.identify import counted, safe_set
 from cegis.runtime.surrogate.error_model import ErrorModel, OutputModel
+from cegis.runtime.surrogate.safe_set import counted, safe_set
 from cegis.runtime.trace import Trace
 
 REGIONS = ("safe", "all")
@@ -134,8 +134,8 @@ def _trace_points(
     output = relation.output
     states = {s: np.asarray(trace.signals[s], dtype=float)[:n] for s in scenario.surrogate.state}
     numbers = {k: float(v) for k, v in trace.params.items() if not isinstance(v, str)}
-    inputs = tuple(relation.error_inputs or ())
-    X = np.stack([states[s] for s in inputs], axis=-1) if inputs else np.zeros((n, 0))
+    with np.errstate(all="ignore"):
+        X = np.broadcast_to(relation.feature_values(states), (n, len(relation.features or ())))
     y = np.asarray(trace.perception[output].values, dtype=float)[:n]
     with np.errstate(all="ignore"):
         nominal = np.broadcast_to(evaluate(relation.nominal, {**numbers, **states}), (n,))
