@@ -236,12 +236,14 @@ def learn(
     scenario: str | Path | None = None,
     include_safe: bool = False,
     region: str | None = None,
+    folds: int | None = None,
     notes: Callable[[str], None] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> ErrorModel:
     """The perception error model learned from the counterexample traces of falsification run
     folders (`cegis model fit`): the scenario from the runs' config unless `scenario` is
-    given, the learner from its `learn` line (`region` "safe" or "all" overrides it), the safe
+    given, the learner from its `learn` line (`region` "safe" or "all" and `folds`, the
+    held-out coverage's cross-validation, override it), the safe
     samples too with `include_safe` (simulated again). With `out`, writes the model file; its
     `to_json()` is that file's record. `notes` gets each remark about the runs."""
     from cegis.runtime.learning.learn import fit_model
@@ -254,13 +256,16 @@ def learn(
     if target is not None and not target.parent.is_dir():
         raise CegisError(f"--out {target}: no folder {target.parent}")
     read = [read_run(folder) for folder in runs]
-    loaded, remarks = run_scenario(read, None if scenario is None else str(scenario))
+    path, remarks = run_scenario(read, None if scenario is None else str(scenario))
+    loaded = scenario_of(path)
     for remark in remarks:
         (notes or (lambda _: None))(remark)
     traces, labels = run_traces(loaded, read, include_safe, progress=progress)
     settings = loaded.learn
     if region:
         settings = dataclasses.replace(settings, region=region)
+    if folds is not None:
+        settings = dataclasses.replace(settings, folds=folds)
     model = fit_model(loaded, traces, settings, [str(r.folder) for r in read], labels)
     provenance = dict(model.provenance)
     provenance["data"] = {**provenance["data"], "include_safe": bool(include_safe)}
@@ -309,14 +314,14 @@ def check(
     resume: bool = False,
     certify: int | None = None,
     report: bool = True,
-    on_phase: Callable[[str, int, dict[str, Any]], None] | None = None,
+    on_phase: Callable[[str, int, Any], None] | None = None,
 ) -> CheckResult:
     """Run (or, with `resume`, continue) Algorithm 1 in the folder `out` (default
     runs/<scenario>-<time>): synthesize, falsify on the simulator, learn, repeat. `workers`,
     `executor` and `scheduler` say where episodes run (never what they give); `certify`
     overrides the worlds of a success's certificate (default: the scenario's `certify` line; 0:
     none); `report` writes OUT/report.html; `on_phase(phase, iteration, record)` sees the
-    loop's progress."""
+    loop's progress (record: the iteration's IterationRecord, or None)."""
     from cegis.runtime.falsify.run import Execution
     from cegis.runtime.loop.algorithm import CheckOptions
     from cegis.runtime.loop.algorithm import check as algorithm_1
@@ -335,5 +340,5 @@ def check(
     if report:
         from cegis.runtime.report.html import write_report
 
-        write_report(folder)
+        write_report(folder, loaded)
     return CheckResult.from_json(record, out=folder)

@@ -41,6 +41,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="samples used: up to each trace's first exit from phi_M's safe set, or all "
         "(default: the scenario's learn setting)",
     )
+    fit.add_argument(
+        "--folds",
+        type=int,
+        help="also measure held-out coverage, FOLDS-fold over whole traces (default: the "
+        "scenario's learn setting; 0: not measured)",
+    )
     show = sub.add_parser("show", help="print a model's clusters and miss regions in words")
     show.add_argument("model", metavar="MODEL.json")
     show.add_argument(
@@ -71,6 +77,7 @@ def _fit(args: argparse.Namespace) -> int:
         scenario=args.scenario,
         include_safe=args.include_safe,
         region=args.region,
+        folds=args.folds,
         notes=lambda note: print(note, file=sys.stderr),
         progress=_progress("replaying safe samples") if args.include_safe else None,
     )
@@ -80,6 +87,7 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
+    from cegis.lang import load as load_scenario
     from cegis.runtime.learning.coverage import coverage
     from cegis.runtime.learning.describe import describe
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
@@ -91,7 +99,8 @@ def _show(args: argparse.Namespace) -> int:
     covered = None
     if args.against:
         run = read_run(args.against)
-        scenario, notes = run_scenario([run])
+        path, notes = run_scenario([run])
+        scenario = load_scenario(path)
         for note in notes:
             print(note, file=sys.stderr)
         progress = _progress("replaying safe samples") if args.include_safe else None

@@ -22,7 +22,7 @@ from cegis.runtime.expr import evaluate
 from cegis.runtime.scenario import PerceptionRelation, Scenario
 from cegis.runtime.surrogate.error_model import ErrorModel, OutputModel
 from cegis.runtime.surrogate.safe_set import counted, safe_set
-from cegis.runtime.trace import Trace
+from cegis.runtime.trace import Trace, numeric, perception_error
 
 REGIONS = ("safe", "all")
 
@@ -133,7 +133,7 @@ def _trace_points(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     output = relation.output
     states = {s: np.asarray(trace.signals[s], dtype=float)[:n] for s in scenario.surrogate.state}
-    numbers = {k: float(v) for k, v in trace.params.items() if not isinstance(v, str)}
+    numbers = numeric(trace.params)
     with np.errstate(all="ignore"):
         X = np.broadcast_to(relation.feature_values(states), (n, len(relation.features or ())))
     y = np.asarray(trace.perception[output].values, dtype=float)[:n]
@@ -153,4 +153,4 @@ def _trace_points(
             f"(nominal {float(nominal[i])!r}); "
             "only finite values and +inf (no detection) can be learned"
         )
-    return X, np.where(y == math.inf, math.inf, y - nominal), y
+    return X, perception_error(y, nominal), y

@@ -3,7 +3,7 @@ clusters (domain box, band ends as formulas, points) and miss regions, in the st
 
 from __future__ import annotations
 
-from cegis.runtime.surrogate.error_model import ErrorModel
+from cegis.runtime.surrogate.error_model import Domain, ErrorModel, Polytope
 
 
 def _number(value: float) -> str:
@@ -27,6 +27,14 @@ def _box_text(low: tuple[float, ...], high: tuple[float, ...], inputs, units) ->
     return ", ".join(parts)
 
 
+def _domain_text(domain: Domain, inputs, units) -> str:
+    """A box as its sides; a polytope as its faces within the box around it."""
+    box = _box_text(domain.low, domain.high, inputs, units)
+    if isinstance(domain, Polytope):
+        return f"a polytope of {len(domain.b)} faces within {box}"
+    return box
+
+
 def describe(model: ErrorModel) -> str:
     """The model in words: per output its clusters (domain, band, points) and miss regions."""
     p = model.provenance
@@ -37,8 +45,9 @@ def describe(model: ErrorModel) -> str:
     lines = [
         f"error model of {scenario.get('name', '?')} ({scenario.get('path', '?')}), "
         f"{data.get('traces', '?')} traces from {len(p.get('runs', []))} run(s); "
-        f"{learner.get('method', '?')}, seed {p.get('seed', '?')}, region "
-        f"{learner.get('region', '?')}, margin {learner.get('margin', '?')}"
+        f"{learner.get('method', '?')}, domain {learner.get('domain', 'box')}, seed "
+        f"{p.get('seed', '?')}, region {learner.get('region', '?')}, margin "
+        f"{learner.get('margin', '?')}"
     ]
     fits = p.get("fit", {})
     for name, output in model.outputs.items():
@@ -63,8 +72,7 @@ def describe(model: ErrorModel) -> str:
         )
         for j, c in enumerate(output.clusters, 1):
             lines.append(
-                f"  cluster {j} ({c.points} points): "
-                f"{_box_text(c.domain.low, c.domain.high, output.inputs, units)}"
+                f"  cluster {j} ({c.points} points): {_domain_text(c.domain, output.inputs, units)}"
             )
             lines.append(
                 f"    error from {_formula(c.low.coef, c.low.bias, output.inputs)} "
@@ -77,4 +85,11 @@ def describe(model: ErrorModel) -> str:
                 "no detection (inf) possible"
             )
         lines.append("  elsewhere: error 0 (the nominal model)")
+        held = p.get("held_out", {}).get(name)
+        if held:
+            share = held["inside"] / held["total"] if held["total"] else float("nan")
+            lines.append(
+                f"  held-out coverage: {held['inside']} of {held['total']} samples ({share:.0%}) "
+                f"inside the model learned without their trace ({held['folds']}-fold over traces)"
+            )
     return "\n".join(lines)

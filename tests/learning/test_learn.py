@@ -5,8 +5,9 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from learning_helpers import BRAKING, LANE, point_traces
 
 from cegis.diagnostics import CegisError
@@ -42,7 +43,7 @@ learners = st.builds(
 )
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(40))
 @given(data_sets(), learners, st.integers(1, 7))
 def test_every_training_point_lies_in_the_learned_relation(data, learner, per_trace):
     X, e = data
@@ -57,7 +58,7 @@ def test_every_training_point_lies_in_the_learned_relation(data, learner, per_tr
         assert (cluster.low(corners) <= cluster.up(corners)).all()
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(15))
 @given(data_sets(), learners)
 def test_a_saved_model_answers_exactly_as_the_fitted_one(tmp_path_factory, data, learner):
     X, e = data
@@ -121,7 +122,7 @@ def test_fit_model_reads_the_scenarios_learn_settings_and_records_provenance():
     assert p["scenario"]["name"] == "lane_keeping" and len(p["scenario"]["sha256"]) == 64
     assert p["runs"] == ["runs/a"] and p["seed"] == 4 and p["learner"]["method"] == "gmm"
     assert p["units"]["d"] == "m" and p["data"]["points"] == {"d_hat": 200}
-    assert isinstance(ErrorModel.from_json(model.to_json()), ErrorModel)
+    assert ErrorModel.from_json(model.to_json()) == model  # the JSON keeps every value
     same = fit_model(LANE, point_traces(X, e), LearnSettings(region="all", seed=4), ["runs/a"])
     assert same == model  # deterministic from the seed
 
