@@ -64,6 +64,13 @@ def write_report(root: str | Path, scenario: Scenario) -> Path:
                 images.append((title, plot_traces(scenario, traces, title, plots / f"{label}.png")))
             if first is last:
                 break
+    proof = read_json(run.root / "proof.json")
+    if proof is not None and (run.root / "proof.png").is_file():
+        share = (
+            f", {100 * proof['unproved_share']:.3g}% unproved" if proof["unproved_share"] else ""
+        )
+        title = f"Proof on the surrogate (cegis prove): {proof['status'].replace('_', ' ')}{share}"
+        images.append((title, run.root / "proof.png"))
     model_images = _model_images(run, scenario, iterations, plots)
     page = _page(run, result, iterations, images, model_images)
     path = run.root / REPORT
