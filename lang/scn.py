@@ -72,7 +72,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             self._observe(node)
         surrogate = self._surrogate(first.get(ast.SurrogateDecl))
         phi_s = self._require_all(of(ast.RequireDecl), step, horizon, surrogate is not None)
-        falsify, synthesize, learn = (
+        falsify, synthesize, learn, certify = (
             settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
         )
         self._missing(first, bool(of(ast.RequireDecl)))
@@ -98,6 +98,7 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             falsify=falsify,
             synthesize=synthesize,
             learn=learn,
+            certify=certify,
         )
 
     def _singles(self, tree: ast.ScnFile) -> tuple[dict[type, Any], list[Any]]:

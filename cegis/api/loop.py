@@ -329,6 +329,7 @@ class CheckResult(_Record):
     counterexamples: int
     model: str | None
     settings: dict[str, Any]
+    certificate: dict[str, Any] | None
     time_s: float
     out: Path = dataclasses.field(metadata=_NOT_JSON)
 
@@ -343,24 +344,31 @@ def check(
     executor: str = "local",
     scheduler: str | None = None,
     resume: bool = False,
+    certify: int | None = None,
     report: bool = True,
     on_phase: Callable[[str, int, Any], None] | None = None,
 ) -> CheckResult:
     """Run (or, with `resume`, continue) Algorithm 1 in the folder `out` (default
     runs/<scenario>-<time>): synthesize, falsify on the simulator, learn, repeat. `workers`,
-    `executor` and `scheduler` say where episodes run (never what they give); `report` writes
-    OUT/report.html; `on_phase(phase, iteration, record)` sees the loop's progress (record: the
-    iteration's IterationRecord, or None)."""
+    `executor` and `scheduler` say where episodes run (never what they give); `certify`
+    overrides the worlds of a success's certificate (default: the scenario's `certify` line; 0:
+    none); `report` writes OUT/report.html; `on_phase(phase, iteration, record)` sees the
+    loop's progress (record: the iteration's IterationRecord, or None)."""
     from cegis.runtime.falsify.run import Execution
     from cegis.runtime.loop.algorithm import CheckOptions
     from cegis.runtime.loop.algorithm import check as algorithm_1
+    from cegis.runtime.scenario import CertifySettings
+    from cegis.runtime.settings import check_fields
 
     loaded = scenario_of(scenario)
     if max_iterations < 1:
         raise CegisError(f"--max-iterations must be at least 1, got {max_iterations}")
+    if certify is not None:
+        check_fields(CertifySettings(n=certify), lambda name: "--certify")
     default = f"runs/{loaded.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     folder = output_folder(default if out is None else out, "--out")
-    options = CheckOptions(seed, max_iterations, Execution(executor, workers, scheduler), resume)
+    execution = Execution(executor, workers, scheduler)
+    options = CheckOptions(seed, max_iterations, execution, resume, certify)
     record = algorithm_1(loaded, folder, options, on_phase)
     if report:
         from cegis.runtime.report.html import write_report

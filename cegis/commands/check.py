@@ -1,8 +1,9 @@
 """`cegis check SCENARIO`: Algorithm 1 end to end, with a run folder that survives a crash.
 
 Synthesize controller parameters on the surrogate, falsify them on the simulator, learn the
-perception model from every counterexample so far, repeat. Writes DIR/result.json, one folder
-per iteration, and DIR/report.html. Exit 0: success (the falsifier found nothing), 1: failure
+perception model from every counterexample so far, repeat; a success ends with a statistical
+certificate of the final controller (DIR/certificate). Writes DIR/result.json, one folder per
+iteration, and DIR/report.html. Exit 0: success (the falsifier found nothing), 1: failure
 (synthesis infeasible, model unchanged, or the iteration cap), 2: bad input, 3: no verdict
 (some simulations failed and none found a counterexample).
 """
@@ -32,6 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--max-iterations", type=int, help="cap on the loop's iterations (default: 10)"
     )
     parser.add_argument(
+        "--certify",
+        metavar="N",
+        type=int,
+        help="worlds of a success's certificate (default: the scenario's certify n; 0: none)",
+    )
+    parser.add_argument(
         "--prove",
         type=float,
         default=0.0,
@@ -44,10 +51,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cegis.api.loop import check
+    from cegis.api.loop import check, scenario_of
+    from cegis.runtime.falsify.certify import describe
     from cegis.runtime.report.html import REPORT, write_report
 
-    scenario = _load(args.scenario)
+    scenario = scenario_of(args.scenario)
     if args.resume and args.out is None:
         raise CegisError("--resume needs --out DIR, the folder of the run to continue")
     cap = 10 if args.max_iterations is None else args.max_iterations
@@ -62,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
         executor=args.executor,
         scheduler=args.scheduler,
         resume=args.resume,
+        certify=args.certify,
         report=False,
         on_phase=_Table(scenario),
     )
@@ -73,6 +82,9 @@ def run(args: argparse.Namespace) -> int:
         f"iterations, {result.simulations} simulations, "
         f"{result.counterexamples} counterexamples"
     )
+    if result.certificate is not None:
+        for line in describe(result.certificate, result.controller_units):
+            print(line)
     print(f"wrote {result.out / 'result.json'}, {result.out / REPORT}")
     sys.stdout.flush()
     return EXIT[result.status]
@@ -93,14 +105,6 @@ def prove_final(scenario: Any, out: Path, result: dict[str, Any], budget: float)
     return prove_and_write(scenario, model, controller, None, budget, out)
 
 
-def _load(path: str) -> Any:
-    if not Path(path).is_file():
-        raise CegisError(f"{path}: no such scenario file")
-    from cegis.lang import load
-
-    return load(path)
-
-
 class _Table:
     """Phase lines on stderr while the loop runs; a row per finished iteration on stdout."""
 
@@ -109,7 +113,7 @@ class _Table:
         self.header = False
 
     def __call__(self, phase: str, k: int, record: IterationRecord | None) -> None:
-        if phase in ("synthesis", "falsification", "learning"):
+        if phase in ("synthesis", "falsification", "learning", "certification"):
             print(f"iteration {k}: {phase}", file=sys.stderr, flush=True)
         elif phase == "done" and record is not None:
             self._row(record)

@@ -1,5 +1,5 @@
 """Values and options given on the command line: seeds, `NAME=VALUE` parameter and controller
-values (declared units), and where episodes run."""
+values (declared units), where episodes run and at what camera size."""
 
 from __future__ import annotations
 
@@ -39,6 +39,21 @@ def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="Dask scheduler, e.g. tls://host:8786 (default: a local cluster on 127.0.0.1)",
     )
+
+
+def camera_size(text: str | None) -> tuple[int, int] | None:
+    """`WxH`, in the range every camera module accepts (cegis.runtime.builtins)."""
+    from cegis.runtime.builtins import CAMERA_OPTIONS
+
+    if text is None:
+        return None
+    width, sep, height = text.lower().partition("x")
+    if not (sep and width.isdigit() and height.isdigit()):
+        raise CegisError(f"--camera: {text!r} is not WIDTHxHEIGHT (e.g. 64x48)")
+    size = {"width": int(width), "height": int(height)}
+    for quantity in CAMERA_OPTIONS:
+        quantity.value(size, "--camera")
+    return size["width"], size["height"]
 
 
 def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:

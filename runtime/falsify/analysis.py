@@ -1,5 +1,6 @@
-"""Reading an error table: violation rate with a Clopper-Pearson interval, a shallow decision
-tree over the parameters printed as rules in the declared units, and CSV export."""
+"""Reading an error table: violation rate with a Clopper-Pearson interval (and the exact
+statistics of a certificate: a one-sided Clopper-Pearson bound, McNemar's exact test), a shallow
+decision tree over the parameters printed as rules in the declared units, and CSV export."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import csv
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +50,23 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     return low, high
 
 
+def clopper_pearson_upper(k: int, n: int, confidence: float = 0.95) -> float:
+    """The exact one-sided upper bound U on a binomial probability p from k successes in n
+    trials: P(p <= U) >= `confidence` whatever p is (k = 0 gives 1 - (1 - confidence)^(1/n))."""
+    if n == 0 or k >= n:
+        return 1.0
+    return float(beta.ppf(confidence, k + 1, n - k))
+
+
+def mcnemar_exact(b: int, c: int) -> float:
+    """The exact two-sided McNemar p-value of paired binary outcomes with `b` and `c` discordant
+    pairs: the binomial test of b successes in b + c trials at 1/2, in exact integer arithmetic
+    (1 when there is no discordant pair)."""
+    trials = b + c
+    tail = sum(math.comb(trials, i) for i in range(min(b, c) + 1))
+    return min(1.0, float(Fraction(2 * tail, 2**trials)))
+
+
 def violation_rate(samples: Sequence[Sample], confidence: float = 0.95) -> Rate:
     """Over the samples whose episode ran (errors excluded)."""
     ran = [s for s in samples if s.status == "ok"]
@@ -72,8 +91,8 @@ def explain(
     if len(ran) < 2 or labels.all() or not labels.any():
         return []
     x = np.array([[_feature(p, s.params[p.name]) for p in space.params] for s in ran])
-    tree = DecisionTreeClassifier(
-        max_depth=max_depth, min_samples_leaf=max(1, len(ran) // 50), random_state=seed
+    tree = DecisionTreeClassifier(  # scikit-learn takes seeds below 2^32 only
+        max_depth=max_depth, min_samples_leaf=max(1, len(ran) // 50), random_state=seed % 2**32
     ).fit(x, labels)
     inner = tree.tree_
     leaves = tree.apply(x)
