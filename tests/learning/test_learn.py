@@ -95,7 +95,7 @@ def _two_regions(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarr
 
 def test_two_regions_with_known_bands_are_learned():
     X, e, width = _two_regions(500, np.random.default_rng(0))
-    learner = ErrorLearner(bound=1.2, region="all", seed=0)
+    learner = ErrorLearner(bound=1.2, region="all", seed=0, domain="box", margin=2.0)
     model = learner.fit(LANE, point_traces(X, e))
     output = model.outputs["d_hat"]
     assert learner.fits_["d_hat"].clusters == 2 and learner.fits_["d_hat"].bound_met

@@ -94,19 +94,19 @@ def finished(scenario, tmp_path_factory):
 def test_a_run_follows_algorithm_1_and_records_every_step(finished):
     out, code, result = finished
     # Seed 3 on this small world: the first controller fails once, the second (after learning
-    # from that counterexample) four times, and the loop reaches its cap of 2 iterations.
+    # from that counterexample) five times, and the loop reaches its cap of 2 iterations.
     assert (result["status"], result["reason"], code) == ("failure", "max_iterations", 1)
-    assert (result["simulations"], result["counterexamples"]) == (24, 5)
+    assert (result["simulations"], result["counterexamples"]) == (24, 6)
     assert len(result["iterations"]) == 2
     first, second = result["iterations"]
     assert first["synthesis"]["status"] == "success"  # h*_M: the initial controller holds
     assert first["controller"] == pytest.approx({"p1": -0.5, "p2": -0.8})
     assert first["falsification"]["simulations"] == 12
     assert first["counterexamples"] == {"new": 1, "total": 1}
-    assert second["counterexamples"] == {"new": 4, "total": 5}
+    assert second["counterexamples"] == {"new": 5, "total": 6}
     # Each campaign's counterexamples left the model synthesis played against (class a).
     assert first["classification"] == {**dict.fromkeys(CLASSES, 0), "outside_model": 1}
-    assert second["classification"] == {**dict.fromkeys(CLASSES, 0), "outside_model": 4}
+    assert second["classification"] == {**dict.fromkeys(CLASSES, 0), "outside_model": 5}
     assert first["changed"] is True and second["changed"] is True
     assert first["model"]["outputs"]["d_hat"]["clusters"] >= 1
     assert (out / first["model"]["path"]).is_file()

@@ -24,7 +24,7 @@ def test_every_setting_declares_its_choices_or_range():
     [
         ({"perception": "sideways"}, "perception must be one of episode, step, not 'sideways'"),
         ({"disturbance": "some"}, "disturbance must be one of nominal, worst, random, not 'some'"),
-        ({"select": "best"}, "select must be one of nearest, robust, not 'best'"),
+        ({"select": "best"}, "select must be one of nearest, robust, inner, not 'best'"),
         ({"margin": -1.0}, "margin must be at least 0, not -1.0"),
         ({"restarts": 0}, "restarts must be at least 1, not 0"),
         ({"temperature": float("nan")}, "temperature must be at least 1e-06, not nan"),
