@@ -178,5 +178,6 @@ def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
         main(["model", "show", str(only), "--against", str(run), "--include-safe", "--json"]) == 0
     )
     coverage = json.loads(capsys.readouterr().out)["coverage"]["d_hat"]
-    # The counterexamples' points lie inside by construction; of the safe traces' all but one.
-    assert coverage == {"inside": 6 * 21 - 1, "total": 6 * 21, "run": str(run)}
+    # The counterexamples' points lie inside by construction; of the safe traces' all but three
+    # (the hull domains of lane.scn's learn line hold fewer fresh states than boxes: one left out).
+    assert coverage == {"inside": 6 * 21 - 3, "total": 6 * 21, "run": str(run)}

@@ -112,6 +112,7 @@ def test_the_report_of_a_run_shows_its_proof(tmp_path):
     out = tmp_path / "proof"
     main(["prove", TOY, "--controller", "p1=-3", "--budget", "5", "--out", str(out)])
     result = {
+        "format": "cegis-check",
         "name": "toy_line",
         "status": "success",
         "reason": "no_counterexample",
@@ -126,5 +127,7 @@ def test_the_report_of_a_run_shows_its_proof(tmp_path):
         "max_iterations": 10,
     }
     (out / "result.json").write_text(json.dumps(result))
-    page = write_report(out).read_text()
+    from cegis.lang import load
+
+    page = write_report(out, load(SYNTH / "toy.scn")).read_text()
     assert "Proof on the surrogate (cegis prove): proved" in page
