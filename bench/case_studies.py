@@ -117,8 +117,13 @@ def step(it: dict[str, Any]) -> str:
     specs = synthesis["robustness"]["specs"]
     weakest = min(specs, key=lambda name: float(specs[name]))
     value = float(specs[weakest])
-    below = " < margin" if value >= 0 else ""
-    return f"none (best {shown}: {weakest} {value:+.2g}{below})"
+    margin = float(synthesis["objective"].get("margin", 0.0))
+    why = ""
+    if value >= margin:  # feasible on what it knew; the soundness check's last finding stands
+        why = ", a violation the soundness check found when the budget ended"
+    elif value >= 0:
+        why = " < margin"
+    return f"none (best {shown}: {weakest} {value:+.2g}{why})"
 
 
 def wall(seconds: float) -> str:
