@@ -16,9 +16,11 @@ if TYPE_CHECKING:
 
     from cegis.api.falsification import FalsifyResult, Sample, falsify
     from cegis.api.loop import (
+        Certificate,
         CheckResult,
         Simulation,
         SynthesisRecord,
+        certify,
         check,
         learn,
         simulate,
@@ -32,6 +34,7 @@ if TYPE_CHECKING:
 __all__ = [
     "AskTell",
     "CegisError",
+    "Certificate",
     "CheckResult",
     "FalsifyResult",
     "Normal",
@@ -40,6 +43,7 @@ __all__ = [
     "Sample",
     "Simulation",
     "SynthesisRecord",
+    "certify",
     "check",
     "falsify",
     "learn",
@@ -54,9 +58,11 @@ __all__ = [
 _LAZY = {
     "AskTell": "cegis.api.sampling",
     "CegisError": "cegis.diagnostics",
+    "Certificate": "cegis.api.loop",
     "CheckResult": "cegis.api.loop",
     "Simulation": "cegis.api.loop",
     "SynthesisRecord": "cegis.api.loop",
+    "certify": "cegis.api.loop",
     "check": "cegis.api.loop",
     "learn": "cegis.api.loop",
     "simulate": "cegis.api.loop",

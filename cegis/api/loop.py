@@ -375,3 +375,70 @@ def check(
 
         write_report(folder, loaded)
     return CheckResult.from_json(record, out=folder)
+
+
+@dataclass(frozen=True)
+class Certificate(_Record):
+    """A statistical certificate on the simulator (`cegis certify`'s certificate.json): k
+    `violations` of `n` i.i.d. worlds, failed simulations (`errors`, counted as violations in the
+    bound), the exact Clopper-Pearson `upper_bound` at `confidence`, violations per spec, the
+    worlds' `seed`, and the positive control's rates and McNemar test under `against` (None
+    without one); `out` is the certificate's folder."""
+
+    n: int
+    violations: int
+    errors: int
+    confidence: float
+    upper_bound: float
+    specs: dict[str, int]
+    seed: int
+    against: dict[str, Any] | None
+    out: Path = dataclasses.field(metadata=_NOT_JSON)
+
+
+def certify(
+    scenario: str | Path | Scenario,
+    controller: Mapping[str, float],
+    *,
+    out: str | Path | None = None,
+    n: int | None = None,
+    confidence: float | None = None,
+    against: Mapping[str, float] | None = None,
+    seed: int | None = None,
+    workers: int | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
+    camera: tuple[int, int] | None = None,
+    resume: bool = False,
+) -> Certificate:
+    """Run `controller` (declared units) on `n` worlds drawn i.i.d. from the scenario's
+    parameter distribution (the scenario's `certify` line unless given), with `against` as the
+    positive control on the same worlds, and return the certificate (also written to
+    OUT/certificate.json; `resume` continues its stored campaigns). The default `seed` is the
+    stream `cegis check --seed 0` certifies on, which no campaign of the loop uses."""
+    from cegis.commands.values import parse_controller
+    from cegis.runtime.falsify.certify import CONTROLLER, CertifyConfig, certificate_seed
+    from cegis.runtime.falsify.certify import certify as run_certificate
+    from cegis.runtime.falsify.run import Execution
+
+    loaded = scenario_of(scenario)
+    text = lambda values: ",".join(f"{k}={v}" for k, v in values.items())  # noqa: E731
+    gains = parse_controller(loaded, [text(controller)])
+    control = None if against is None else parse_controller(loaded, [text(against)])
+    settings = loaded.certify
+    if n is None and settings.n == 0:
+        raise CegisError(f"{loaded.source}: its certify line sets n 0 (no certificate); pass --n N")
+    config = CertifyConfig(
+        n=settings.n if n is None else n,
+        confidence=settings.confidence if confidence is None else confidence,
+        seed=certificate_seed(0) if seed is None else seed,
+    )
+    if resume and out is None:
+        raise CegisError("--resume needs --out DIR, the folder of the certificate to continue")
+    default = f"runs/{loaded.name}-certify-{time.strftime('%Y%m%d-%H%M%S')}"
+    folder = output_folder(default if out is None else out, "--out")
+    if resume and not (folder / CONTROLLER / "store.sqlite").exists():
+        raise CegisError(f"{folder}: no certificate to resume (no {CONTROLLER}/store.sqlite)")
+    execution = Execution(executor, workers, scheduler, camera)
+    record = run_certificate(loaded, gains, folder, config, control, execution, resume)
+    return Certificate.from_json(record, out=folder)

@@ -12,13 +12,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
+from typing import Any
 
 from cegis.api.loop import scenario_of
 from cegis.cli import NO_VERDICT
 from cegis.commands.values import add_execution_arguments, camera_size, seed
-from cegis.diagnostics import CegisError
-from cegis.files import output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,40 +53,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cegis.commands.values import parse_controller
-    from cegis.runtime.falsify.certify import (
-        CONTROLLER,
-        CertifyConfig,
-        certificate_seed,
-        certify,
-        describe,
-    )
-    from cegis.runtime.falsify.run import Execution
+    from cegis.api.loop import certify
+    from cegis.runtime.falsify.certify import describe
 
     scenario = scenario_of(args.scenario)
-    controller = parse_controller(scenario, [args.controller])
-    against = None if args.against is None else parse_controller(scenario, [args.against])
-    settings = scenario.certify
-    if args.n is None and settings.n == 0:
-        raise CegisError(f"{args.scenario}: its certify line sets n 0 (no certificate); pass --n N")
-    config = CertifyConfig(
-        n=settings.n if args.n is None else args.n,
-        confidence=settings.confidence if args.confidence is None else args.confidence,
-        seed=certificate_seed(0) if args.seed is None else args.seed,
+    controller = _values(scenario, args.controller)
+    against = None if args.against is None else _values(scenario, args.against)
+    result = certify(
+        scenario,
+        controller,
+        out=args.out,
+        n=args.n,
+        confidence=args.confidence,
+        against=against,
+        seed=args.seed,
+        workers=args.workers,
+        executor=args.executor,
+        scheduler=args.scheduler,
+        camera=camera_size(args.camera),
+        resume=args.resume,
     )
-    if args.resume and not args.out:
-        raise CegisError("--resume needs --out DIR, the folder of the certificate to continue")
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = output_folder(args.out or f"runs/{scenario.name}-certify-{stamp}", "--out")
-    if args.resume and not (out / CONTROLLER / "store.sqlite").exists():
-        raise CegisError(f"{out}: no certificate to resume (no {CONTROLLER}/store.sqlite)")
-    execution = Execution(args.executor, args.workers, args.scheduler, camera_size(args.camera))
-    record = certify(scenario, controller, out, config, against, execution, args.resume)
     units = {p.name: p.unit for p in scenario.controller.params}
-    for line in describe(record, units):
+    for line in describe(result.to_json(), units):
         print(line)
-    print(f"wrote {out / 'certificate.json'}")
+    print(f"wrote {result.out / 'certificate.json'}")
     sys.stdout.flush()
-    if record["violations"]:
+    if result.violations:
         return 1
-    return NO_VERDICT if record["errors"] else 0
+    return NO_VERDICT if result.errors else 0
+
+
+def _values(scenario: Any, text: str) -> dict[str, float]:
+    """`--controller p1=V,...` as values in the declared units (checked against the box)."""
+    from cegis.commands.values import parse_controller
+
+    si = parse_controller(scenario, [text])
+    params = {p.name: p for p in scenario.controller.params}
+    return {name: params[name].in_unit(value) for name, value in si.items()}

@@ -229,3 +229,24 @@ def test_bad_input_is_one_line_and_exit_2(scenario, tmp_path, capsys, argv, word
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
+
+
+def test_cegis_certify_from_python_gives_the_record_the_command_writes(
+    scenario, certified, tmp_path
+):
+    import cegis
+
+    _, _, written, _ = certified
+    result = cegis.certify(
+        scenario,
+        {"p1": -3.23, "p2": -0.229},
+        against={"p1": -0.5, "p2": -0.8},
+        n=12,
+        seed=7,
+        workers=2,
+        camera=(32, 24),
+        out=tmp_path / "api",
+    )
+    assert isinstance(result, cegis.Certificate)
+    assert result.to_json() == written
+    assert json.loads((tmp_path / "api" / "certificate.json").read_text()) == written
