@@ -18,7 +18,7 @@ class Symbol:
     """A declared name.
 
     kind: "scenario", "signal", "spec", "param", "agent", "perception", "controller",
-    "controller_param", "control", "state", "observe".
+    "controller_param", "control", "controller_state", "state", "observe".
     `span` is the span of the name in its declaration; `detail` is the hover text, e.g.
     "param d0 = Range(-0.4, 0.4) m" or "signal d : m".
     """

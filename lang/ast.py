@@ -312,11 +312,33 @@ class Assignment:
 
 
 @dataclass(frozen=True)
+class ControllerStateDecl:
+    """`state z : UNIT = INITIAL` in a controller: a value the law keeps between steps."""
+
+    span: Span
+    name: Ident
+    unit: UnitText | None
+    initial: Expr
+
+
+@dataclass(frozen=True)
+class StateUpdate:
+    """`next z = EXPRESSION` in a controller: the state's value at the next step."""
+
+    span: Span
+    target: Ident
+    value: Expr
+
+
+@dataclass(frozen=True)
 class ControllerDecl:
+    """The controller's head and its body in order: the law's assignments, the state
+    declarations and their updates."""
+
     span: Span
     name: Ident
     params: tuple[ControllerParamDecl, ...]
-    law: tuple[Assignment, ...]
+    body: tuple[Assignment | ControllerStateDecl | StateUpdate, ...]
 
 
 @dataclass(frozen=True)

@@ -271,9 +271,20 @@ class _Builder(Transformer):
     def controller_decl(self, meta, children):
         name, *rest = children
         params = tuple(r for r in rest if isinstance(r, ast.ControllerParamDecl))
-        law = next((r for r in rest if isinstance(r, tuple)), ())
+        body = next((r for r in rest if isinstance(r, tuple)), ())
         head = [c for c in children if not isinstance(c, tuple)]
-        return ast.ControllerDecl(self.stmt(meta, head), self.ident(name), params, law)
+        return ast.ControllerDecl(self.stmt(meta, head), self.ident(name), params, body)
+
+    def controller_body(self, meta, children):
+        return tuple(c for c in children if not isinstance(c, Token))
+
+    def controller_state(self, meta, children):
+        name, unit, initial = children
+        return ast.ControllerStateDecl(self.stmt(meta, children), self.ident(name), unit, initial)
+
+    def state_update(self, meta, children):
+        target, value = children
+        return ast.StateUpdate(self.stmt(meta, children), self.ident(target), value)
 
     def assignments(self, meta, children):
         return tuple(c for c in children if isinstance(c, ast.Assignment))

@@ -29,6 +29,7 @@ CODES: dict[str, str] = {
     "E220": "unknown spec",
     "E221": "a required spec reads a signal the scenario (or surrogate) does not define",
     "E222": "unknown falsify, synthesize, learn or certify setting",
+    "E223": "a `next` for a name that is not a state the controller declares above it",
     "E301": "unknown unit",
     "E302": "inconsistent units",
     "E303": "a number where a condition is needed, or the reverse",
@@ -59,5 +60,8 @@ CODES: dict[str, str] = {
     "W607": "a horizon that is not a whole number of steps",
     "W608": "a plain number compared with a signal declared in a non-SI unit (it is read in SI)",
     "W609": "a step that is not a whole number of the world's physics steps",
+    "W610": "a controller state that no `next` updates (it keeps its initial value)",
+    "W611": "a controller state read by neither the law, another state's update nor a required "
+    "spec",
     "E999": "internal error",
 }

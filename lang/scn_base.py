@@ -54,6 +54,8 @@ class CheckerBase:
         self.agents: dict[str, tuple[sc.AgentSpec, Symbol]] = {}
         self.outputs: dict[str, tuple[sc.PerceptionBinding, Type, Symbol]] = {}
         self.controls: dict[str, tuple[Type, Symbol]] = {}
+        self.controller_states: dict[str, tuple[Type, Symbol]] = {}
+        self.unread_states: dict[str, Symbol] = {}  # read by neither the law nor an update
         self.observe: dict[str, tuple[rx.Expr, Type, Symbol]] = {}
         self.world_info: WorldInfo | None = None
         self.world = sc.WorldSpec("", {})
@@ -178,6 +180,7 @@ class CheckerBase:
             **{n: t for n, (_, t, _) in self.observe.items()},
             **{n: t for n, (_, t, _) in self.outputs.items()},
             **{n: t for n, (t, _) in self.controls.items()},
+            **{n: t for n, (t, _) in self.controller_states.items()},
             **self.states,
         }
         specs = []
@@ -192,7 +195,8 @@ class CheckerBase:
                         spec,
                         provided,
                         "the scenario",
-                        "define it in an `observe` block or as a surrogate state",
+                        "define it in an `observe` block, as a surrogate state or as a state of "
+                        "the controller",
                     )
                 self._depth(ident, spec, step, horizon)
                 specs.append(spec)
@@ -249,6 +253,14 @@ class CheckerBase:
         for name, (_, _, symbol) in self.params.items():
             if name not in self.used_params:
                 self.ctx.warning(symbol.span, "W602", f"parameter {name!r} is never used")
+        for name, symbol in self.unread_states.items():
+            if name not in self.read_signals:
+                self.ctx.warning(
+                    symbol.span,
+                    "W611",
+                    f"controller state {name!r} is read by neither the law, another state's "
+                    "update nor a required spec",
+                )
         for name, (_, _, symbol) in self.observe.items():
             if name not in self.read_signals:
                 self.ctx.warning(

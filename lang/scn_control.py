@@ -1,23 +1,41 @@
-"""The .scn checks of the controller template: parameters, law, controls."""
+"""The .scn checks of the controller template: parameters, law, controls, state."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from cegis.lang import ast
+from cegis.lang.analysis import Symbol
+from cegis.lang.context import suggest
 from cegis.lang.exprs import (
     ANY,
     Binding,
     ExprCompiler,
+    Scope,
+    Type,
     constant,
     type_of_unit,
 )
 from cegis.lang.scn_base import CheckerBase
+from cegis.runtime import expr as rx
 from cegis.runtime import scenario as sc
 
 
+@dataclass
+class _State:
+    """A controller state being checked: its type, declaration, initial value, update."""
+
+    type: Type
+    symbol: Symbol
+    initial: rx.Expr
+    unit: str
+    update: rx.Expr | None = None
+    update_line: int = 0
+
+
 class ControllerChecks(CheckerBase):
-    """The controller template pi(p, y)."""
+    """The controller template pi(p, y, z) and its state z."""
 
     # ------------------------------------------------------------ controller
 
@@ -35,6 +53,8 @@ class ControllerChecks(CheckerBase):
             if checked is not None:
                 params.append(checked[0])
                 bindings[p.name.name] = checked[1]
+        initial_scope = self._scope(dict(bindings), "controller parameters")
+        initial_used: set[str] = set()
         for name, (_, t, symbol) in self.outputs.items():
             bindings[name] = Binding(t, name, symbol)
         ego = self.agents.get("ego")
@@ -43,12 +63,33 @@ class ControllerChecks(CheckerBase):
             actuators = {q.name: q.unit for q in self.registry.agent_kinds[ego[0].kind].actuators}
             self.actuators = {n: type_of_unit(u) for n, u in actuators.items()}
         compiler = ExprCompiler(
-            self.ctx, self._scope(bindings, "controller parameters and perception outputs")
+            self.ctx,
+            self._scope(bindings, "controller parameters, perception outputs and states"),
         )
-        law = []
-        for item in node.law:
+        law: list[tuple[str, rx.Expr]] = []
+        states: dict[str, _State] = {}
+        read: set[str] = set()  # names the law and the other states' updates read
+        for item in node.body:
+            if isinstance(item, ast.ControllerStateDecl):
+                state = self._controller_state(item, initial_scope, compiler, initial_used)
+                if state is not None:
+                    states[item.name.name] = state
+                continue
             out, t = compiler.number(item.value)
+            if isinstance(item, ast.StateUpdate):
+                self._state_update(item, out, t, states)
+                read |= rx.free_names(out) - {item.target.name}
+                continue
+            read |= rx.free_names(out)
             target = item.target.name
+            if target in states:
+                self.ctx.error(
+                    item.target.span,
+                    "E202",
+                    f"{target!r} is a state of the controller: the law reads it",
+                    f"write `next {target} = ...` to give its value at the next step",
+                )
+                continue
             if target in bindings or target in self.controls:
                 self.ctx.error(item.target.span, "E202", f"{target!r} is already defined")
                 continue
@@ -80,7 +121,7 @@ class ControllerChecks(CheckerBase):
             if symbol is not None:
                 compiler.scope.bindings[target] = Binding(t, target, symbol)
             law.append((target, out))
-        if not node.law:
+        if not any(isinstance(item, ast.Assignment) for item in node.body):
             self.ctx.error(
                 node.name.span,
                 "E505",
@@ -94,8 +135,9 @@ class ControllerChecks(CheckerBase):
                 "the control law sets no actuator of ego",
                 f"assign one of: {', '.join(actuators) or '(none)'}",
             )
+        self._state_findings(states, read)
         for p in params:
-            if p.name not in compiler.used:
+            if p.name not in compiler.used | initial_used:
                 self.ctx.warning(
                     bindings[p.name].symbol.span,
                     "W602",  # type: ignore[union-attr]
@@ -106,7 +148,89 @@ class ControllerChecks(CheckerBase):
                 self.ctx.note(
                     symbol.span, "I603", f"perception output {name!r} is not read by the controller"
                 )
-        return sc.ControllerTemplate(node.name.name, tuple(params), tuple(law))
+        state = tuple(
+            sc.ControllerState(name, s.initial, s.update or rx.Name(name), s.unit)
+            for name, s in states.items()
+        )
+        return sc.ControllerTemplate(node.name.name, tuple(params), tuple(law), state)
+
+    def _controller_state(
+        self, item: ast.ControllerStateDecl, scope: Scope, compiler: ExprCompiler, used: set[str]
+    ) -> _State | None:
+        """`state z : UNIT = INITIAL`: the initial value over the controller parameters, in the
+        declared unit (E302), or in its own when no unit is declared; z joins the law's scope.
+        None when the declaration is broken (uses of z then report nothing more)."""
+        name = item.name.name
+        unit, scale, want = self._unit(item.unit)
+        initial = ExprCompiler(self.ctx, scope)
+        reported = len(self.ctx.diagnostics)
+        value, t = initial.number(item.initial)
+        used |= initial.used
+        if want.kind == "dim" and t.kind == "dim" and t.dim != want.dim:
+            self.ctx.error(
+                item.initial.span,
+                "E302",
+                f"the initial value of {name} must be in {want.show()}, not {t.show()}",
+            )
+        if t.kind == "bare" and scale != 1.0:
+            value = rx.Binary("*", value, rx.Num(scale))
+        kind = want if item.unit is not None else t if t.kind == "dim" else ANY
+        shown = f"{name} : {item.unit.text}" if item.unit is not None else name
+        detail = f"controller state {shown} = {self.ctx.source(item.initial.span)}"
+        symbol = self._declare(item.name, "controller_state", detail)
+        if symbol is None or len(self.ctx.diagnostics) > reported:
+            self.poisoned.add(name)
+            return None
+        compiler.scope.bindings[name] = Binding(kind, name, symbol)
+        self.controller_states[name] = (kind, symbol)
+        return _State(kind, symbol, value, unit)
+
+    def _state_update(
+        self, item: ast.StateUpdate, value: rx.Expr, t: Type, states: dict[str, _State]
+    ) -> None:
+        """`next z = EXPRESSION`: z's value at the next step, once per state, in z's unit."""
+        name = item.target.name
+        if name in self.poisoned:
+            return
+        state = states.get(name)
+        if state is None:
+            self.ctx.error(
+                item.target.span,
+                "E223",
+                f"{name!r} is not a state of the controller declared above",
+                suggest(name, states, "states")
+                or f"declare it above: `state {name} : UNIT = INITIAL`",
+            )
+            return
+        self.ctx.refer(item.target.span, state.symbol)
+        if state.update is not None:
+            self.ctx.error(
+                item.span,
+                "E502",
+                f"a second `next {name}`",
+                f"the first is at line {state.update_line}",
+            )
+            return
+        want = state.type
+        if want.kind == "dim" and t.kind == "dim" and t.dim != want.dim:
+            self.ctx.error(
+                item.value.span, "E302", f"next {name} must be in {want.show()}, not {t.show()}"
+            )
+        state.update, state.update_line = value, item.span.line
+
+    def _state_findings(self, states: dict[str, _State], read: set[str]) -> None:
+        """W610 for a state no `next` updates; a state that neither the law nor another state's
+        update reads is left for `_unused` (W611), since a required spec may read it."""
+        for name, state in states.items():
+            if state.update is None:
+                self.ctx.warning(
+                    state.symbol.span,
+                    "W610",
+                    f"controller state {name!r} is never updated: it keeps its initial value",
+                    f"add `next {name} = ...` below the law",
+                )
+            if name not in read:
+                self.unread_states[name] = state.symbol
 
     def _controller_param(
         self, p: ast.ControllerParamDecl

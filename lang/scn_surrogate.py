@@ -80,6 +80,7 @@ class SurrogateChecks(CheckerBase):
                 **self.states,
                 **{n: t for n, (_, t, _) in self.outputs.items()},
                 **{n: t for n, (t, _) in self.controls.items()},
+                **{n: t for n, (t, _) in self.controller_states.items()},
             }
             for ident in blocks["RequireDecl"].names:
                 spec = self._spec(ident)
@@ -89,7 +90,8 @@ class SurrogateChecks(CheckerBase):
                         spec,
                         provided,
                         "the surrogate",
-                        "phi_M may read surrogate states, perception outputs and controls",
+                        "phi_M may read surrogate states, perception outputs, controls and the "
+                        "controller's states",
                     )
                     specs.append(spec)
         return sc.Surrogate(

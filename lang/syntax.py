@@ -350,6 +350,7 @@ _FORMS = {
     "spec": "spec NAME = FORMULA",
     "param": "param NAME = Range(low, high) UNIT (or Options([...]), Normal(mean, std, low, high))",
     "controller": "controller NAME(p in [low, high] UNIT = initial, ...), the law indented below",
+    "next": "next STATE = EXPRESSION, in a controller that declares `state STATE : UNIT = INITIAL`",
     "require": "require SPEC, ...: names of specs from an imported .mtl file",
     "falsify": "falsify KEY VALUE, KEY VALUE, ...",
     "synthesize": "synthesize KEY VALUE, KEY VALUE, ...",

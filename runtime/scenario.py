@@ -217,13 +217,28 @@ class ControllerParam:
 
 
 @dataclass(frozen=True)
+class ControllerState:
+    """A value the law keeps between steps: z(0) = `initial` (over the controller parameters),
+    z(i+1) = `update` (over the parameters, the perception outputs, the states' values at step i
+    and the law's assignments of step i). `unit` is the declared unit ("" if none)."""
+
+    name: str
+    initial: Expr
+    update: Expr
+    unit: str = ""
+
+
+@dataclass(frozen=True)
 class ControllerTemplate:
-    """pi(p, y): assignments evaluated in order; each may read parameters, perception outputs
-    and earlier assignments. The names that match the ego's actuators are the controls."""
+    """pi(p, y, z): assignments evaluated in order; each may read parameters, perception
+    outputs, the controller's state z(i) and earlier assignments. The names that match the
+    ego's actuators are the controls. After the law every state is updated at once
+    (cegis.runtime.surrogate.rollout.advance_state); a memoryless law has no state."""
 
     name: str
     params: tuple[ControllerParam, ...]
     law: tuple[tuple[str, Expr], ...]
+    state: tuple[ControllerState, ...] = ()
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -231,6 +246,10 @@ class ControllerTemplate:
 
     def initial(self) -> dict[str, float]:
         return {p.name: p.initial for p in self.params}
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(z.name for z in self.state)
 
 
 @dataclass(frozen=True)

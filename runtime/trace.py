@@ -46,7 +46,8 @@ class Trace:
     - observables: the simulator observables alpha and the spec signals are computed from
       (`ego.lane_offset`, ...);
     - perception: the perception outputs y(i) with their true values;
-    - controls: the controller outputs u(i).
+    - controls: the controller outputs u(i) (every assignment of the law) and the value z(i)
+      of each state of the controller that the law read at step i.
     Every array has one value per sample.
     """
 
@@ -67,7 +68,8 @@ class Trace:
         return np.arange(self.length) * self.dt
 
     def table(self) -> dict[str, np.ndarray]:
-        """Every named series a spec may read: signals, perception outputs and controls."""
+        """Every named series a spec may read: signals, perception outputs, controls and the
+        controller's state."""
         merged: dict[str, np.ndarray] = dict(self.observables)
         merged.update({name: p.values for name, p in self.perception.items()})
         merged.update(self.controls)

@@ -41,6 +41,7 @@ KINDS: dict[str, tuple[types.CompletionItemKind, types.SymbolKind]] = {
     "controller": (types.CompletionItemKind.Class, types.SymbolKind.Class),
     "controller_param": (types.CompletionItemKind.TypeParameter, types.SymbolKind.TypeParameter),
     "control": (types.CompletionItemKind.Field, types.SymbolKind.Field),
+    "controller_state": (types.CompletionItemKind.Variable, types.SymbolKind.Variable),
     "state": (types.CompletionItemKind.Variable, types.SymbolKind.Variable),
     "observe": (types.CompletionItemKind.Variable, types.SymbolKind.Variable),
 }
@@ -156,12 +157,16 @@ def import_at(line_text: str, column: int) -> str | None:
 
 
 # Symbol kinds shown inside the nearest preceding declaration of another kind in the outline.
-PARENTS = {"controller_param": "controller", "control": "controller"}
+PARENTS = {
+    "controller_param": "controller",
+    "control": "controller",
+    "controller_state": "controller",
+}
 
 
 def document_symbols(analysis: Analysis, index: LineIndex) -> list[types.DocumentSymbol]:
     """The names this document declares, in the order they appear; a controller's parameters
-    and control laws inside it."""
+    control laws and state inside it."""
     own = sorted(
         (s for s in analysis.symbols if s.span.file == analysis.file),
         key=lambda s: (s.span.line, s.span.column),

@@ -1,5 +1,6 @@
 """One closed-loop episode on the simulator: x_S(i+1) = f_S(x_S(i), u(i)), y(i) = h_S(x_S(i)),
-u(i) = pi(p, y(i)), sampled every scenario step for the horizon, returned as a Trace.
+u(i) = pi(p, y(i), z(i)), sampled every scenario step for the horizon, returned as a Trace. A
+controller with state starts every episode from z(0) and updates z once per step, after the law.
 
 Every scenario expression (agent properties, world properties, alpha, observe, the controller
 law) is evaluated with `cegis.runtime.expr.evaluate`; nothing from a file is executed. The world is
@@ -23,7 +24,14 @@ from cegis.runtime.sim import client
 from cegis.runtime.sim.camera import CameraSpec, Frame
 from cegis.runtime.sim.perception.base import PerceptionModule, Sensors
 from cegis.runtime.sim.world import AgentSetup, World
-from cegis.runtime.surrogate.rollout import apply_law, check_controls, control_names
+from cegis.runtime.surrogate.rollout import (
+    advance_state,
+    apply_law,
+    check_controls,
+    control_names,
+    initial_state,
+    law_names,
+)
 from cegis.runtime.trace import PerceptionTrace, Trace, numeric
 
 
@@ -98,13 +106,16 @@ class Episode:
         steps = int(round(horizon / scenario.step)) + 1
         observed: dict[str, list[float]] = {}
         estimates: dict[str, list[float]] = {output: [] for output, _, _ in self.modules}
-        controls: dict[str, list[float]] = {name: [] for name, _ in scenario.controller.law}
+        template = scenario.controller
+        controls: dict[str, list[float]] = {name: [] for name in law_names(template)}
+        with np.errstate(all="ignore"):
+            state = {k: float(v) for k, v in initial_state(template, gains).items()}
         for i in range(steps):
             observables = self.world.observables()
             for name, value in observables.items():
                 observed.setdefault(name, []).append(value)
             frames: dict[CameraSpec, Frame] = {}
-            env: dict[str, float] = dict(gains)
+            env: dict[str, float] = {**gains, **state}
             for output, _, module in self.modules:
                 frame = None
                 if module.camera is not None:
@@ -117,11 +128,13 @@ class Episode:
             if self.options.on_frame is not None and frames:
                 self.options.on_frame(next(iter(frames.values())))
             with np.errstate(all="ignore"):
-                values = {k: float(v) for k, v in apply_law(scenario.controller, env).items()}
-            for name, value in values.items():
+                values = {k: float(v) for k, v in apply_law(template, env).items()}
+            for name, value in (*values.items(), *state.items()):
                 controls[name].append(value)
             check_controls(values, self.actuators, i * scenario.step)
             if i + 1 < steps:
+                with np.errstate(all="ignore"):
+                    state = {k: float(v) for k, v in advance_state(template, env).items()}
                 self.world.apply(values)
                 self.world.advance(scenario.step)
         return self._trace(observed, estimates, controls, gains)

@@ -2,8 +2,9 @@
 
 Three users share it, so the surrogate is the same wherever it is run:
 - `cegis identify` integrates f_M over one step from each simulator transition (`integrate`);
-- the simulator episode and the surrogate apply the control law through `apply_law`, and check
-  the actuators' values with `check_controls`;
+- the simulator episode, the surrogate and the proof apply the control law through `apply_law`,
+  start the controller's state with `initial_state` and advance it with `advance_state`, and
+  check the actuators' values with `check_controls`;
 - synthesis runs batches of closed loops x_M(i+1) = f_M(x_M(i), u(i)) + w(i), y(i) in h_M(x_M(i)),
   u(i) = pi(p, y(i)) (`rollout`, on numpy arrays or torch tensors), and the loop replays a
   simulator trace's own perception errors on the surrogate (`replay`).
@@ -41,7 +42,7 @@ from cegis.runtime.expr import (
     free_names,
 )
 from cegis.runtime.registry import registry
-from cegis.runtime.scenario import ControllerTemplate, Dynamics, Scenario
+from cegis.runtime.scenario import ControllerState, ControllerTemplate, Dynamics, Scenario
 from cegis.runtime.trace import PerceptionTrace, Trace, numeric, perception_error
 
 RK4_SUBSTEPS = 4
@@ -63,6 +64,36 @@ def _compiled_law(
     law: tuple[tuple[str, Expr], ...], backend: Backend
 ) -> tuple[tuple[str, Compiled], ...]:
     return tuple((name, compile_expr(expr, backend)) for name, expr in law)
+
+
+def initial_state(
+    template: ControllerTemplate, env: Mapping[str, Any], backend: Backend = NUMPY
+) -> dict[str, Any]:
+    """z(0): each controller state's initial value, from the controller parameters in `env`
+    ({} for a memoryless law). The law reads z(i) from its env by the states' names."""
+    return {z.name: f(env) for z, f in _compiled_state(template.state, "initial", backend)}
+
+
+def advance_state(
+    template: ControllerTemplate, env: Mapping[str, Any], backend: Backend = NUMPY
+) -> dict[str, Any]:
+    """z(i+1) from `env` as `apply_law` left it at step i (parameters, estimates, z(i) and the
+    law's assignments): every update is evaluated before any is written, so each reads the old
+    values of all the states ({} for a memoryless law)."""
+    return {z.name: f(env) for z, f in _compiled_state(template.state, "update", backend)}
+
+
+@cache
+def _compiled_state(
+    state: tuple[ControllerState, ...], part: str, backend: Backend
+) -> tuple[tuple[ControllerState, Compiled], ...]:
+    return tuple((z, compile_expr(getattr(z, part), backend)) for z in state)
+
+
+def law_names(template: ControllerTemplate) -> tuple[str, ...]:
+    """What a trace records of the law at each step (`Trace.controls`): its assignments u(i),
+    then the value z(i) of each state it read."""
+    return (*(name for name, _ in template.law), *template.state_names)
 
 
 def control_names(scenario: Scenario) -> tuple[str, ...]:
@@ -178,7 +209,7 @@ Disturb = Callable[[int], Mapping[str, Any] | None]
 @dataclass
 class Rollout:
     """A batch of surrogate traces: every series shaped [..., samples] (states, perception
-    outputs, controls), and `invalid` [...]: a trace whose actuators took a non-finite value
+    outputs, controls, the controller's state), and `invalid` [...]: a trace whose actuators took a non-finite value
     (held at 0 from then on in the dynamics; its robustness is -inf)."""
 
     signals: dict[str, Any]
@@ -199,21 +230,23 @@ def rollout(
 ) -> Rollout:
     """Closed loops of the surrogate from x_M(0) = `initial`, with controller and world
     parameters in `env` (scalars or arrays of the batch's shape), for `samples` samples (the
-    scenario's by default). The law runs on `law_backend` (a smooth one for gradients), all
-    else on `backend`. `strict` (a single trace): a non-finite actuator value is an error.
+    scenario's by default). The law and its state's updates run on `law_backend` (a smooth one
+    for gradients), all else on `backend`; a state's update reads the controls as the dynamics
+    do (a non-finite actuator value as 0). `strict` (a single trace): a non-finite actuator value is an error.
     `substeps`: RK4 substeps per step (fewer: a cheaper, coarser integration)."""
     surrogate = scenario.surrogate
     law_backend = law_backend or backend
     controls = control_names(scenario)
     samples = scenario.steps if samples is None else samples
     x = dict(initial)
+    z = initial_state(scenario.controller, env, law_backend)
     series: dict[str, list[Any]] = {}
     invalid: Any = False
     for i in range(samples):
         y = perceive(i, x)
-        scope = {**env, **y}
+        scope = {**env, **z, **y}
         u = apply_law(scenario.controller, scope, law_backend)
-        for name, value in (*x.items(), *y.items(), *u.items()):
+        for name, value in (*x.items(), *y.items(), *u.items(), *z.items()):
             series.setdefault(name, []).append(value)
         if strict:
             check_controls(u, controls, i * scenario.step)
@@ -223,6 +256,7 @@ def rollout(
             scope[name] = backend.where(finite, u[name], 0.0)
         if i + 1 == samples:
             break
+        z = advance_state(scenario.controller, scope, law_backend)
         w = disturb(i) if disturb is not None else None
         x = integrate(surrogate.dynamics, x, scope, scenario.step, backend, w, substeps)
     return Rollout({k: backend.stack(v) for k, v in series.items()}, invalid)
@@ -279,7 +313,7 @@ def replay(scenario: Scenario, trace: Trace, controller: Mapping[str, float]) ->
         )
         for r in surrogate.perceive
     }
-    law = [name for name, _ in scenario.controller.law]
+    law = law_names(scenario.controller)
     return Trace(
         dt=scenario.step,
         signals=signals,
