@@ -209,8 +209,8 @@ Disturb = Callable[[int], Mapping[str, Any] | None]
 @dataclass
 class Rollout:
     """A batch of surrogate traces: every series shaped [..., samples] (states, perception
-    outputs, controls, the controller's state), and `invalid` [...]: a trace whose actuators took a non-finite value
-    (held at 0 from then on in the dynamics; its robustness is -inf)."""
+    outputs, controls, the controller's state), and `invalid` [...]: a trace whose actuators
+    took a non-finite value (held at 0 from then on in the dynamics; its robustness is -inf)."""
 
     signals: dict[str, Any]
     invalid: Any
@@ -232,8 +232,9 @@ def rollout(
     parameters in `env` (scalars or arrays of the batch's shape), for `samples` samples (the
     scenario's by default). The law and its state's updates run on `law_backend` (a smooth one
     for gradients), all else on `backend`; a state's update reads the controls as the dynamics
-    do (a non-finite actuator value as 0). `strict` (a single trace): a non-finite actuator value is an error.
-    `substeps`: RK4 substeps per step (fewer: a cheaper, coarser integration)."""
+    do (a non-finite actuator value as 0). `strict` (a single trace): a non-finite actuator
+    value is an error. `substeps`: RK4 substeps per step (fewer: a cheaper, coarser
+    integration)."""
     surrogate = scenario.surrogate
     law_backend = law_backend or backend
     controls = control_names(scenario)
