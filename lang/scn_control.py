@@ -159,7 +159,8 @@ class ControllerChecks(CheckerBase):
     ) -> _State | None:
         """`state z : UNIT = INITIAL`: the initial value over the controller parameters, in the
         declared unit (E302), or in its own when no unit is declared; z joins the law's scope.
-        None when the declaration is broken (uses of z then report nothing more)."""
+        None when the declaration is broken: a name already taken keeps its first meaning,
+        and uses of any other broken state report nothing more."""
         name = item.name.name
         unit, scale, want = self._unit(item.unit)
         initial = ExprCompiler(self.ctx, scope)
@@ -178,7 +179,9 @@ class ControllerChecks(CheckerBase):
         shown = f"{name} : {item.unit.text}" if item.unit is not None else name
         detail = f"controller state {shown} = {self.ctx.source(item.initial.span)}"
         symbol = self._declare(item.name, "controller_state", detail)
-        if symbol is None or len(self.ctx.diagnostics) > reported:
+        if symbol is None:  # the name is taken: it keeps its first meaning
+            return None
+        if len(self.ctx.diagnostics) > reported:
             self.poisoned.add(name)
             return None
         compiler.scope.bindings[name] = Binding(kind, name, symbol)
@@ -190,9 +193,9 @@ class ControllerChecks(CheckerBase):
     ) -> None:
         """`next z = EXPRESSION`: z's value at the next step, once per state, in z's unit."""
         name = item.target.name
-        if name in self.poisoned:
-            return
         state = states.get(name)
+        if state is None and name in self.poisoned:
+            return
         if state is None:
             self.ctx.error(
                 item.target.span,

@@ -39,8 +39,10 @@ from cegis.runtime.surrogate.error_model import Domain, Linear, OutputModel, Pol
 from cegis.runtime.surrogate.rollout import (
     RK4_SUBSTEPS,
     _compiled_dynamics,
+    advance_state,
     apply_law,
     control_names,
+    initial_state,
     integrate,
 )
 from cegis.runtime.synthesis.problem import Problem
@@ -155,7 +157,12 @@ def reach(
     F(x) in F(c) + J (x - c) + J_e (e - e^) + J_w (w - w^) with J the interval Jacobian over the
     box (`Affine.step`). The first form keeps what plain intervals lose: a contracting loop
     contracts the set along C (for a linear system the form is exact up to rounding), and the
-    initial states that share a parameter stay tied."""
+    initial states that share a parameter stay tied.
+
+    A controller's state z(i) is carried as a box beside them: an input of the step map (its
+    own Jacobian columns, like e and w), and z(i+1) the mean-value form of its update over the
+    same variables intersected with the update evaluated on the boxes (`_next_state`). Sound,
+    but z's tie to x is not kept from one step to the next."""
     with np.errstate(all="ignore"):  # inf - inf and the like: the whole line, no warning
         return _reach(problem, controller, params, position)
 
@@ -171,6 +178,10 @@ def _reach(
     states = surrogate.state
     batch = next(iter(params.values())).shape[0] if params else 1
     env: dict[str, Any] = {**params, **controller}
+    z = {
+        k: Interval.of(v).broadcast_to((batch,))
+        for k, v in initial_state(scenario.controller, env, INTERVAL).items()
+    }
     form = Affine.initial(surrogate, params, batch)
     box = form.box()
     active = {
@@ -193,10 +204,11 @@ def _reach(
             **{("x", s): around[..., k] for k, s in enumerate(states)},
             **{("e", k): v for k, v in errors.items()},
             **{("w", s): v for s, v in w.items()},
+            **{("z", k): v for k, v in z.items()},
         }
         seeded = _seed(variables)
         y, u, step = _step(problem, env, seeded, INTERVAL_DUAL, last=i + 1 == scenario.steps)
-        for name, value in (*x.items(), *y.items(), *u.items()):
+        for name, value in (*x.items(), *y.items(), *u.items(), *z.items()):
             series.setdefault(name, []).append(_value(value).broadcast_to((batch,)))
         for name in controls:
             invalid |= ~iv.isfinite(_value(u[name]))
@@ -205,6 +217,7 @@ def _reach(
         centres = {key: Interval(_centre(v)) for key, v in variables.items()}
         centres.update({("x", s): Interval(form.c[..., k]) for k, s in enumerate(states)})
         _, _, at_centre = _step(problem, env, centres, INTERVAL, last=False)
+        z = {k: _next_state(step[k], at_centre[k], variables, centres) for k in z}
         plain = iv.stack([step[s].value for s in states])
         jacobian = iv.stack([step[s].grad for s in states], axis=-2)  # [B, n, m]
         plain = _guarded(problem, env, variables, plain, _jumps(problem, env, seeded))
@@ -393,31 +406,56 @@ def _step(
     backend: Any,
     last: bool,
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any] | None]:
-    """y(i), u(i) and x(i+1) (None at the last sample) from the state, the perception errors
-    and the disturbances in `variables` (keys ("x", state), ("e", output), ("w", state))."""
+    """y(i), u(i) and x(i+1) with z(i+1) (None at the last sample) from the state, the
+    perception errors, the disturbances and the controller's state in `variables` (keys
+    ("x", state), ("e", output), ("w", state), ("z", controller state))."""
     scenario = problem.scenario
     x, y, u, scope = _act(problem, env, variables, backend)
     if last:
         return y, u, None
     w = {s: variables[("w", s)] for s in problem.disturbance} or None
-    return y, u, integrate(scenario.surrogate.dynamics, x, scope, scenario.step, backend, w)
+    step = integrate(scenario.surrogate.dynamics, x, scope, scenario.step, backend, w)
+    return y, u, {**step, **advance_state(scenario.controller, scope, backend)}
 
 
 def _act(
     problem: Problem, env: Mapping[str, Any], variables: Mapping[Any, Any], backend: Any
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
-    """The state, y(i) = nominal + e, u(i) = pi(p, y(i)), and the scope the dynamics read."""
+    """The state, y(i) = nominal + e, u(i) = pi(p, y(i), z(i)), and the scope the dynamics
+    (and the controller state's updates) read."""
     scenario = problem.scenario
     x = {s: variables[("x", s)] for s in scenario.surrogate.state}
+    z = {k: variables[("z", k)] for k in scenario.controller.state_names}
     y = {}
     for relation in scenario.surrogate.perceive:
         value = _nominal(relation.nominal, backend)({**env, **x})
         if relation.output in problem.models:
             value = value + variables[("e", relation.output)]
         y[relation.output] = value
-    scope = {**env, **y}
+    scope = {**env, **z, **y}
     u = apply_law(scenario.controller, scope, backend)
     return x, y, u, scope
+
+
+def _next_state(
+    value: Any, at_centre: Any, variables: Mapping[Any, Interval], centres: Mapping[Any, Interval]
+) -> Interval:
+    """z(i+1) [B] of a controller state: its update on the boxes (`value`, a Dual over
+    `variables`) intersected, where it is finite, with the mean-value form F(c) + J (v - c)
+    (widened by FLOAT_SLACK), which keeps a contracting filter from inflating its box."""
+    dual = iv.Dual.of(value, len(variables))
+    plain = dual.value
+    batch = plain.shape
+    grad = dual.grad.broadcast_to((*batch, len(variables)))
+    form = Interval.of(at_centre).broadcast_to(batch)
+    for j, key in enumerate(variables):
+        form = form + grad[..., j] * (variables[key] - centres[key]).broadcast_to(batch)
+    slack = FLOAT_SLACK * (1 + np.abs(_centre(form)))
+    form = form + Interval(-slack, slack)
+    finite = np.isfinite(form.lo) & np.isfinite(form.hi)
+    lo = np.where(finite, np.maximum(plain.lo, form.lo), plain.lo)
+    hi = np.where(finite, np.minimum(plain.hi, form.hi), plain.hi)
+    return Interval(lo, hi)
 
 
 #: An undecided `if` that reads a state (the law's threshold on d_hat, a `v > 0` stop in the
