@@ -1,46 +1,11 @@
 """Broken files: each gets exactly one error, with its code and position, and no cascade."""
 
 import pytest
+from lang_helpers import CONTROLLER, HEAD, MTL, TAIL, files
 
 from cegis.lang import analyze
 
-MTL = """\
-signal d : m
-spec ok = always (abs(d) <= 1 m)
-"""
-
-SCN = """\
-scenario mini
-import "m.mtl"
-world pybullet.straight_road
-step 50 ms
-terminate after 2 s
-param d0 = Range(-0.4, 0.4) m
-ego = new Car with lane_offset d0
-perception lane_camera -> d_hat
-controller c(k in [-2, 0] = -1)
-  steer = k * d_hat / 1 m
-surrogate
-  state d, v
-  alpha
-    d = ego.lane_offset
-    v = ego.speed
-  init
-    d = d0
-    v = 5 m/s
-  dynamics
-    d' = v * sin(steer)
-    v' = 0
-  perceive
-    d_hat = d + E(d)
-  require ok
-require ok
-"""
-
-
-def files(mtl: str = MTL):
-    """A `read` for analyze: the scenario's import from memory."""
-    return lambda path: mtl if path.endswith("m.mtl") else None
+SCN = HEAD + CONTROLLER + TAIL
 
 
 # (id, language, text, code, line, column): the first error of `text` must be `code` at

@@ -4,48 +4,23 @@ ControllerState, and each bad declaration is one diagnostic with its code and po
 import math
 
 import pytest
+from lang_helpers import HEAD, TAIL, files
+from lang_helpers import MTL as BASE_MTL
 
 from cegis.lang import analyze
+from cegis.lang.loader import check_text
 from cegis.lang.lsp import features
 from cegis.lang.lsp.positions import LineIndex
-from cegis.runtime.expr import Binary, Name, Num
+from cegis.runtime.expr import Binary, Name, Num, evaluate
 from cegis.runtime.scenario import ControllerState
 
-MTL = """\
-signal d : m
+MTL = (
+    BASE_MTL
+    + """\
 signal integral : m*s
-spec ok = always (abs(d) <= 1 m)
 spec small = always (abs(integral) <= 10 m * 1 s)
 """
-
-HEAD = """\
-scenario mini
-import "m.mtl"
-world pybullet.straight_road
-step 50 ms
-terminate after 2 s
-param d0 = Range(-0.4, 0.4) m
-ego = new Car with lane_offset d0
-perception lane_camera -> d_hat
-"""
-
-TAIL = """\
-surrogate
-  state d, v
-  alpha
-    d = ego.lane_offset
-    v = ego.speed
-  init
-    d = d0
-    v = 5 m/s
-  dynamics
-    d' = v * sin(steer)
-    v' = 0
-  perceive
-    d_hat = d + E(d)
-  require ok
-require ok
-"""
+)
 
 PID = """\
 controller pid(kp in [-5, 0] 1/m = -0.5, ki in [-1, 0] 1/m/s = -0.1)
@@ -61,15 +36,12 @@ controller pid(kp in [-5, 0] 1/m = -0.5, ki in [-1, 0] 1/m/s = -0.1)
 
 def check(controller: str, tail: str = TAIL, mtl: str = MTL):
     text = HEAD + controller + tail
-    read = lambda path: mtl if path.endswith("m.mtl") else None  # noqa: E731
-    return analyze(text, "t.scn", read), text
+    return analyze(text, "t.scn", files(mtl)), text
 
 
 def compiled(controller: str):
-    from cegis.lang.loader import check_text
-
     text = HEAD + controller + TAIL
-    checked = check_text(text, "t.scn", lambda path: MTL if path.endswith("m.mtl") else None)
+    checked = check_text(text, "t.scn", files(MTL))
     assert not checked.ctx.failed, [d.format() for d in checked.ctx.diagnostics]
     return checked.scenario.controller
 
@@ -103,8 +75,6 @@ def test_a_plain_initial_value_is_read_in_the_declared_unit():
         "  next z = d_hat\n"
     )
     (z,) = template.state
-    from cegis.runtime.expr import evaluate
-
     assert math.isclose(float(evaluate(z.initial, {})), 0.05)
 
 

@@ -6,12 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from synth_helpers import band, toy, with_settings
+from synth_helpers import PI_FILTER, band, toy, with_settings
 
 from cegis.lang import load
+from cegis.runtime.expr import NUMPY
 from cegis.runtime.proof.search import Box, _bound, _scenarios, dimensions, prove
 from cegis.runtime.surrogate.error_model import load as load_model
-from cegis.runtime.synthesis.closed_loop import exact
+from cegis.runtime.synthesis.closed_loop import arrays, closed_loop, exact
 from cegis.runtime.synthesis.problem import compile_problem
 
 HERE = Path(__file__).parent
@@ -72,6 +73,33 @@ def test_toy_bounds_hold_with_a_band_and_the_worst_disturbance(perception):
     problem = compile_problem(scenario, band("x_hat", -0.05, 0.05), scenario.synthesize)
     bounds, _ = _check_sound(problem, {"p1": -3.0, "p2": 0.0})
     assert np.all(np.isfinite(bounds))
+
+
+@pytest.mark.parametrize("perception", ["step", "episode"])
+def test_bounds_hold_with_a_controller_state(tmp_path, perception):
+    """An integral and a low-pass filter in the law: every sampled rollout stays above the
+    bound, and the filter's box does not blow up (the bounds stay finite over the horizon)."""
+    scenario = with_settings(toy(tmp_path, PI_FILTER), perception=perception, disturbance="worst")
+    problem = compile_problem(scenario, band("x_hat", -0.05, 0.05), scenario.synthesize)
+    controller = {"p1": -2.0, "p2": 0.0, "p3": -0.5, "p4": 0.6}
+    bounds, _ = _check_sound(problem, controller)
+    assert np.all(np.isfinite(bounds))
+
+
+def test_the_state_of_the_interval_loop_holds_the_sampled_states(tmp_path):
+    """The interval signals of the controller's state hold the exact rollouts' values."""
+    scenario = with_settings(toy(tmp_path, PI_FILTER), disturbance="worst")
+    problem = compile_problem(scenario, band("x_hat", -0.05, 0.05), scenario.synthesize)
+    controller = {"p1": -2.0, "p2": 0.0, "p3": -0.5, "p4": 0.6}
+    dims = dimensions(problem)
+    (box,) = _boxes(len(dims))[:1]
+    traces, _ = _bound(problem, controller, dims, [box])
+    scenarios = _scenarios(problem, dims, [box] * 2000, np.random.default_rng(1), centre=False)
+    p = np.array([[controller[c.name] for c in problem.controller]])
+    signals, _ = closed_loop(problem, np.broadcast_to(p, (2000, 4)), arrays(scenarios), NUMPY)
+    for name in ("integral", "x_filt", "x"):
+        enclosure = traces.signals[name]
+        assert np.all(enclosure.lo[0] <= signals[name]) and np.all(signals[name] <= enclosure.hi[0])
 
 
 @pytest.mark.slow

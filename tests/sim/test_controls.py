@@ -1,9 +1,9 @@
 """A control law whose value is inf or NaN is an error naming the control, time and value."""
 
 import dataclasses
-from pathlib import Path
 
 import pytest
+from shipped import shipped_scenario
 from sim_scenarios import braking_scenario, lane_scenario
 
 from cegis.cli import main
@@ -12,7 +12,6 @@ from cegis.runtime.expr import Binary, Call, Compare, IfElse, Name, Num
 from cegis.runtime.sim.episode import EpisodeOptions, run_episode
 
 SMALL = EpisodeOptions(camera_size=(64, 48), horizon=0.5)
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _with_law(scenario, law):
@@ -62,12 +61,14 @@ def test_an_intermediate_inf_is_fine_when_the_actuator_is_finite():
 
 
 def test_simulate_reports_it_in_one_line_with_no_verdict(tmp_path, capsys):
-    text = (ROOT / "scenarios" / "lane.scn").read_text()
-    text = text.replace('import "../specs/lane.mtl"', f'import "{ROOT / "specs" / "lane.mtl"}"')
-    text = text.replace("terminate after 4 s", "terminate after 0.5 s")
-    text = text.replace(
-        "  steer = clip(p1 * theta_hat + p2 * d_hat, -0.5 rad, 0.5 rad)",
-        "  steer = 1e300 rad * exp(1000)",
+    text = shipped_scenario(
+        "lane",
+        {
+            "terminate after 4 s": "terminate after 0.5 s",
+            "  steer = clip(p1 * theta_hat + p2 * d_hat, -0.5 rad, 0.5 rad)": (
+                "  steer = 1e300 rad * exp(1000)"
+            ),
+        },
     )
     path = tmp_path / "lane.scn"
     path.write_text(text)

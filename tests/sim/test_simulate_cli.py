@@ -4,23 +4,15 @@ import json
 from pathlib import Path
 
 import pytest
+from shipped import SMALL_LANE, shipped_scenario
 
 from cegis.cli import main
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _short_lane(tmp_path: Path, extra: str = "") -> Path:
     """scenarios/lane.scn cut to 1 s with a 64x48 camera (same world, detector, controller)."""
-    text = (ROOT / "scenarios" / "lane.scn").read_text()
-    text = text.replace('import "../specs/lane.mtl"', f'import "{ROOT / "specs" / "lane.mtl"}"')
-    text = text.replace("terminate after 4 s", "terminate after 1 s")
-    text = text.replace(
-        "perception lane_camera -> d_hat",
-        "perception lane_camera -> d_hat with width 64, with height 48",
-    )
     path = tmp_path / "lane_short.scn"
-    path.write_text(text + extra)
+    path.write_text(shipped_scenario("lane", SMALL_LANE) + extra)
     return path
 
 

@@ -11,9 +11,11 @@ import numpy as np
 from cegis.lang import load
 from cegis.runtime.scenario import Scenario, SynthesizeSettings
 from cegis.runtime.surrogate.error_model import Box, Cluster, ErrorModel, Linear, OutputModel
+from cegis.runtime.surrogate.rollout import rollout
 from cegis.runtime.synthesis.attack import pairs
 from cegis.runtime.synthesis.problem import compile_problem
 from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
+from cegis.runtime.trace import PerceptionTrace, Trace
 
 HERE = Path(__file__).parent
 ROOT = HERE.parents[1]
@@ -30,6 +32,48 @@ def toy(tmp_path: Path | None = None, replace: dict[str, str] | None = None) -> 
         path = tmp_path / "toy.scn"
         path.write_text(text.replace('import "toy.mtl"', f'import "{HERE / "toy.mtl"}"'))
     return load(path)
+
+
+# The toy's law with an integral and a low-pass filter whose gain p4 is tuned: p3 and p4 reach
+# the loop only through the state.
+PI_FILTER = {
+    "controller line(p1 in [-3, 1] 1/m = -1, p2 in [-1, 1] = 0.5)\n"
+    "  steer = clip(p1 * x_hat + p2, -1 rad, 1 rad)": (
+        "controller line(p1 in [-3, 1] 1/m = -1, p2 in [-1, 1] = 0.5, "
+        "p3 in [-3, 0] 1/m/s = -0.5, p4 in [0, 1] = 0.3)\n"
+        "  state integral : m*s = 0\n"
+        "  state x_filt : m = 0\n"
+        "  steer = clip(p1 * x_filt + p3 * integral + p2, -1 rad, 1 rad)\n"
+        "  next integral = integral + x_hat * 100 ms\n"
+        "  next x_filt = x_filt + (x_hat - x_filt) * p4"
+    )
+}
+
+
+def surrogate_trace(
+    scenario: Scenario,
+    errors: np.ndarray,
+    controller: dict[str, float],
+    controls: tuple[str, ...] = ("steer",),
+) -> Trace:
+    """A trace the toy surrogate itself produced from x0 = 0.5, perceived with `errors`, shaped
+    like a simulator's (its `controls` series as the law's record)."""
+    out = rollout(
+        scenario,
+        dict(controller),
+        {"x": 0.5},
+        lambda i, x: {"x_hat": x["x"] + errors[i]},
+        strict=True,
+    )
+    x = np.asarray(out.signals["x"], dtype=float)
+    return Trace(
+        dt=scenario.step,
+        signals={"x": x},
+        perception={"x_hat": PerceptionTrace("x", np.asarray(out.signals["x_hat"]), x)},
+        controls={k: np.asarray(out.signals[k], dtype=float) for k in controls},
+        params={"x0": 0.5},
+        controller=dict(controller),
+    )
 
 
 def band(output: str, low: float, high: float, domain=(-2.0, 2.0)) -> ErrorModel:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 from scipy.integrate import solve_ivp
-from synth_helpers import ROOT, toy
+from synth_helpers import ROOT, surrogate_trace, toy
 
 from cegis.diagnostics import CegisError
 from cegis.lang import load
@@ -61,31 +61,11 @@ def test_numpy_and_torch_rollouts_agree():
     assert a["x"].shape == (7, 11)
 
 
-def _surrogate_trace(scenario, errors, controller):
-    """A trace the surrogate itself produced, perceived with `errors`, shaped like a simulator's."""
-    out = rollout(
-        scenario,
-        dict(controller),
-        {"x": 0.5},
-        lambda i, x: {"x_hat": x["x"] + errors[i]},
-        strict=True,
-    )
-    x = np.asarray(out.signals["x"], dtype=float)
-    return Trace(
-        dt=scenario.step,
-        signals={"x": x},
-        perception={"x_hat": PerceptionTrace("x", np.asarray(out.signals["x_hat"]), x)},
-        controls={"steer": np.asarray(out.signals["steer"], dtype=float)},
-        params={"x0": 0.5},
-        controller=dict(controller),
-    )
-
-
 def test_replaying_a_surrogate_trace_reproduces_it():
     scenario = toy()
     errors = np.array([0.1, math.inf, -0.2, 0.0, 0.05, math.inf, 0.3, -0.1, 0.0, 0.2, 0.1])
     controller = {"p1": -1.2, "p2": 0.1}
-    trace = _surrogate_trace(scenario, errors, controller)
+    trace = surrogate_trace(scenario, errors, controller)
     again = replay(scenario, trace, controller)
     np.testing.assert_array_equal(again.signals["x"], trace.signals["x"])
     np.testing.assert_array_equal(
@@ -125,7 +105,7 @@ def test_replay_refuses_a_non_finite_control():
     broken = dataclasses.replace(
         scenario, controller=dataclasses.replace(scenario.controller, law=law)
     )
-    trace = _surrogate_trace(scenario, np.zeros(11), {"p1": -1.0, "p2": 0.0})
+    trace = surrogate_trace(scenario, np.zeros(11), {"p1": -1.0, "p2": 0.0})
     with pytest.raises(CegisError, match=r"^control steer is nan at t = 0 s"):
         replay(broken, trace, {"p1": -1.0, "p2": 0.0})
 
