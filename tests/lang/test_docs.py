@@ -20,7 +20,8 @@ from cegis.runtime.scenario import (
     SynthesizeSettings,
 )
 
-DOC = (Path(__file__).resolve().parents[2] / "docs" / "language.md").read_text()
+ROOT = Path(__file__).resolve().parents[2]
+DOC = (ROOT / "docs" / "language.md").read_text()
 CODE_SPANS = set(re.findall(r"`([^`\n]+)`", DOC))
 WORDS = set(re.findall(r"[A-Za-z_][\w.]*", " ".join(CODE_SPANS)))
 BLOCKS = re.findall(r"```(scn|mtl)\n(.*?)```", DOC, re.S)
@@ -81,3 +82,20 @@ def test_every_example_parses(language, text):
     if language == "mtl":  # complete files: they also check clean
         errors = [d.format() for d in analyze(text, "doc.mtl").diagnostics]
         assert errors == []
+
+
+STATEFUL = [text for language, text in BLOCKS if language == "scn" and "\n  next " in text]
+
+
+def test_there_are_examples_of_a_controller_with_state():
+    assert len(STATEFUL) >= 2  # the PID and the low-pass filter
+
+
+@pytest.mark.parametrize("text", STATEFUL, ids=[f"state-{i}" for i in range(len(STATEFUL))])
+def test_every_controller_state_example_lints_clean_in_the_lane_scenario(text):
+    """Each example, as the controller of scenarios/lane.scn, gives no finding but the notes on
+    the perception outputs it does not read."""
+    lane = (ROOT / "scenarios" / "lane.scn").read_text()
+    start, end = lane.index("controller lane_feedback"), lane.index("\nsurrogate")
+    analysis = analyze(lane[:start] + text + lane[end:], str(ROOT / "scenarios" / "doc.scn"))
+    assert [d.format() for d in analysis.diagnostics if d.code != "I603"] == []

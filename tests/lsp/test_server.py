@@ -14,6 +14,7 @@ import pytest_asyncio
 import pytest_lsp
 from lsprotocol import types
 from pytest_lsp import ClientServerConfig, LanguageClient
+from shipped import shipped_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 LANE_SCN = ROOT / "scenarios" / "lane.scn"
@@ -138,6 +139,33 @@ async def test_diagnostics_are_those_of_cegis_lint(client, tmp_path):
         expected
     )
     assert {"E201", "E220", "E302"} <= {d.code for d in found}
+
+
+async def test_a_bad_controller_state_is_shown_where_it_is_typed_and_a_state_hovers(
+    client, tmp_path
+):
+    """scenarios/lane_pid.scn with a misspelt read in an update, a `next` of an undeclared name
+    and a state no `next` updates: the diagnostics of `cegis lint`, at their positions."""
+    from cegis.lang import lint_paths
+
+    text = shipped_scenario(
+        "lane_pid",
+        {
+            "integral + d_hat * 50 ms": "integral + d_hut * 50 ms",
+            "  next integral": "  state held : m = 0\n  next hold = held\n  next integral",
+        },
+    )
+    path = tmp_path / "pid.scn"
+    path.write_text(text, encoding="utf-8")
+    expected = [(d.line - 1, d.column - 1, d.code) for d in lint_paths([path])]
+    found = await open_document(client, path)
+    assert [(d.range.start.line, d.range.start.character, d.code) for d in found] == expected
+    at = {d.code: d.range.start for d in found}
+    assert at["E201"] == where(text, "d_hut")
+    assert at["E223"] == where(text, "hold =")
+    assert at["W610"] == where(text, "held :")
+    hover = await hover_text(client, path, text, "integral +", offset=2)
+    assert "controller state integral : m*s = 0" in hover
 
 
 async def test_a_broken_file_gets_located_errors_and_still_answers(client, tmp_path):
