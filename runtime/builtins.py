@@ -168,5 +168,16 @@ BUILTINS = Plugin(
             options=CAMERA_OPTIONS,
             data=("cegis.runtime.sim:weights/cone_detector.pt",),
         ),
+        PerceptionInfo(
+            name="cone_detector_400",
+            doc="cone_detector's network trained on 400 frames instead of 2,000: it reads red "
+            "and orange broken cars at about half their distance from 3 to 30 m.",
+            factory="cegis.runtime.sim.perception.cone_detector:ConeDetector400",
+            unit="m",
+            estimates="blockade.distance",
+            worlds=("pybullet.cone_blockade",),
+            options=CAMERA_OPTIONS,
+            data=("cegis.runtime.sim:weights/cone_detector_400.pt",),
+        ),
     ),
 )

@@ -8,6 +8,10 @@ box to whole rows), fitted on the training frames' true boxes. The network decid
 pixels are cones, so anything cone-coloured near the cones (an orange broken-down car) can
 stretch the box and shorten d_hat: errors that come from the images, as in the paper's case
 study II.
+
+Two trained detectors ship, the same network and scene distribution on different amounts of
+data: `cone_detector` (2,000 frames) and `cone_detector_400` (400 frames, which reads red and
+orange broken cars at about half their distance at every range; docs/case-studies.md).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
+from importlib.resources.abc import Traversable
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +30,6 @@ from cegis.diagnostics import CegisError
 from cegis.runtime.sim.camera import CameraSpec
 from cegis.runtime.sim.perception.base import CameraModule, Sensors
 
-WEIGHTS = "cone_detector.pt"
 MIN_PIXELS = 3  # fewer detected pixels than this is no detection
 MIN_BOX_HEIGHT = 2  # px: a box one row tall has no size to measure a distance from
 
@@ -57,6 +61,14 @@ class ConeModel:
             return None
         return int(rows[0]), int(cols[0]), int(rows[-1]), int(cols[-1])
 
+    def read(self, rgb: np.ndarray) -> float:
+        """d_hat of one image (m, from the ego's front bumper to the cone line), or +inf."""
+        box = self.box(rgb)
+        if box is None:
+            return math.inf
+        top, _, bottom, _ = box
+        return self.distance_of(bottom - top + 1, rgb.shape[0])
+
     def distance_of(self, box_height: float, image_height: int) -> float:
         """The distance at which the cones would make a box `box_height` rows tall."""
         a, c, e = self.distance
@@ -83,12 +95,11 @@ class ConeModel:
         return tuple(m.out_channels for m in convs[:-1])
 
     @classmethod
-    def load(cls, path: Path | None = None) -> ConeModel:
+    def load(cls, source: Path | Traversable) -> ConeModel:
         import torch
 
         from cegis.runtime.sim.perception.cone_net import ConeNet
 
-        source = path or resources.files("cegis.runtime.sim").joinpath("weights", WEIGHTS)
         with source.open("rb") as stream:
             record = torch.load(stream, weights_only=True)
         net = ConeNet(tuple(record["channels"]))
@@ -103,30 +114,39 @@ class ConeModel:
         )
 
 
+def shipped_file(weights: str) -> Traversable:
+    """The package's weights file of that name (runtime/sim/weights/)."""
+    return resources.files("cegis.runtime.sim").joinpath("weights", weights)
+
+
 @cache
-def shipped_model() -> ConeModel:
-    """The shipped weights, loaded once per process."""
+def shipped_model(weights: str = "cone_detector.pt") -> ConeModel:
+    """Shipped weights (a file in runtime/sim/weights/), loaded once per process."""
     import torch
 
     torch.set_num_threads(1)  # episodes run in parallel worker processes: one thread each
     try:
-        return ConeModel.load()
+        return ConeModel.load(shipped_file(weights))
     except (OSError, KeyError, RuntimeError) as error:
-        raise CegisError(f"cone_detector: cannot load its weights: {error}") from error
+        raise CegisError(f"cannot load the cone detector weights {weights}: {error}") from error
 
 
 class ConeDetector(CameraModule):
-    """d_hat (m, from the ego's front bumper to the cone line) or +inf."""
+    """d_hat (m, from the ego's front bumper to the cone line) or +inf, by the weights named in
+    `weights`."""
 
     default_camera = CameraSpec(width=128, height=96)
+    weights = "cone_detector.pt"
 
     def __init__(self, options: Mapping[str, float] | None = None) -> None:
         super().__init__(options)
-        self.model = shipped_model()
+        self.model = shipped_model(self.weights)
 
     def estimate(self, sensors: Sensors) -> float:
-        box = self.model.box(sensors.frame.rgb)
-        if box is None:
-            return math.inf
-        top, _, bottom, _ = box
-        return self.model.distance_of(bottom - top + 1, sensors.frame.camera.height)
+        return self.model.read(sensors.frame.rgb)
+
+
+class ConeDetector400(ConeDetector):
+    """`cone_detector_400`: the same detector trained on 400 frames (the colour-confused one)."""
+
+    weights = "cone_detector_400.pt"

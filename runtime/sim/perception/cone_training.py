@@ -1,4 +1,5 @@
-"""Training `cone_detector` on rendered frames (`cegis train-perception cone_detector`).
+"""Training a cone detector on rendered frames (`cegis train-perception cone_detector`, or
+`cone_detector_400`: the same training on fewer frames).
 
 Scene distribution (all from one seed), per world: the broken car's hue ~ U(0, 1) and yaw ~
 U(-0.6, 0.6) rad, traffic shifted along its lane by ~ U(0, 30) m; per frame in that world: the
@@ -105,6 +106,7 @@ def fit_distance(frames: Frames) -> tuple[float, float, float]:
 
 
 def train(
+    module: str = "cone_detector",
     seed: int = 0,
     frames: int = 400,
     epochs: int = 20,
@@ -112,7 +114,8 @@ def train(
     channels: tuple[int, ...] | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> ConeModel:
-    """Render `frames` frames, train the network on them, fit the distance; deterministic."""
+    """Render `frames` frames, train the network on them, fit the distance; deterministic.
+    `module` is the registered name the result is for (its recorded command names it)."""
     import torch
 
     from cegis.runtime.sim.perception.cone_net import CHANNELS, ConeNet, to_tensor
@@ -166,7 +169,7 @@ def train(
         # by thread) and the CPU's instruction set (kernels are chosen by it).
         "torch": str(torch.__version__),
         "threads": torch.get_num_threads(),
-        "command": f"cegis train-perception cone_detector --seed {seed} --frames {frames} "
+        "command": f"cegis train-perception {module} --seed {seed} --frames {frames} "
         f"--epochs {epochs} --threads {torch.get_num_threads()}",
     }
     return ConeModel(net, fit_distance(data), camera.height, 0.5, info)
