@@ -1,5 +1,6 @@
 """Compiling the shipped case studies: the Scenario objects the runtime consumes, in SI units."""
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from cegis.diagnostics import CegisError
-from cegis.lang import load, load_specs, parse_formula
+from cegis.lang import analyze, load, load_specs, parse_formula
 from cegis.runtime import expr as rx
 from cegis.runtime.mtl import formula as f
 from cegis.runtime.scenario import Normal, Options, Range
@@ -209,3 +210,19 @@ def test_e_takes_features_of_the_surrogate_state_in_si(tmp_path):
     states = {"d": np.array([0.5]), "theta": np.array([0.1]), "v": np.array([5.0])}
     expected = np.array([[0.5 + 6 * np.sin(0.1), 0.1]])
     assert relation.feature_values(states) == pytest.approx(expected)
+
+
+def test_braking_confused_is_braking_with_the_400_frame_detector_and_lints_clean(braking):
+    path = ROOT / "scenarios" / "braking_confused.scn"
+    assert analyze(path.read_text(), str(path)).diagnostics == []
+    confused = load(path)
+    assert [(b.module, b.output) for b in confused.perception] == [
+        ("cone_detector_400", "d_hat"),
+        ("speedometer", "v_hat"),
+    ]
+    # Everything else, the law and the falsify, synthesize, learn and certify settings included,
+    # is braking.scn's: the two case studies differ in the detector only.
+    same = dataclasses.replace(
+        confused, name=braking.name, source=braking.source, perception=braking.perception
+    )
+    assert same == braking

@@ -141,6 +141,11 @@ STATEMENTS = {
     "Follower": (BRAKING, "follower = new Follower behind ego by gap0,", {"speed": "v0"}),
     "lane_camera": (LANE, "perception lane_camera -> d_hat", {}),
     "cone_detector": (BRAKING, "perception cone_detector -> d_hat", {}),
+    "cone_detector_400": (
+        BRAKING.replace("perception cone_detector ", "perception cone_detector_400 "),
+        "perception cone_detector_400 -> d_hat",
+        {},
+    ),
 }
 
 

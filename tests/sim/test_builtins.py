@@ -18,7 +18,13 @@ AGENTS = {
 
 # How far each module's estimate may lie from its truth on the default world (m, rad, m/s):
 # the camera modules measure, the others read the simulator.
-TOLERANCE = {"lane_camera": 0.05, "compass": 1e-9, "speedometer": 1e-9, "cone_detector": 1.5}
+TOLERANCE = {
+    "lane_camera": 0.05,
+    "compass": 1e-9,
+    "speedometer": 1e-9,
+    "cone_detector": 1.5,
+    "cone_detector_400": 1.5,
+}
 
 
 @pytest.mark.parametrize("info", BUILTINS.worlds, ids=lambda info: info.name)

@@ -1,21 +1,51 @@
-"""The CNN cone detector: near cones found with a fair distance, far ones missed, errors that
-depend on the scene, and a deterministic training run."""
+"""The CNN cone detectors: near cones found with a fair distance, far ones missed, errors that
+depend on the scene and on the training data, a deterministic training run, and each registered
+detector reading its own weights file."""
 
 import math
 
 import numpy as np
+import pytest
 
+from cegis.commands.train_perception import FRAMES
+from cegis.runtime.builtins import BUILTINS
+from cegis.runtime.registry import load_factory
 from cegis.runtime.sim.camera import CameraSpec
-from cegis.runtime.sim.perception.cone_detector import ConeModel, shipped_model
+from cegis.runtime.sim.perception.cone_detector import ConeModel, shipped_file, shipped_model
 from cegis.runtime.sim.perception.cone_training import blockade_world, place_ego, train
 
 CAMERA = CameraSpec(width=128, height=96)
+DETECTORS = [m for m in BUILTINS.perception if m.name.startswith("cone_detector")]
 
 
 def _estimate(model, world, distance):
     place_ego(world, distance, 0.0, 0.0)
-    box = model.box(world.render(CAMERA).rgb)
-    return math.inf if box is None else model.distance_of(box[2] - box[0] + 1, CAMERA.height)
+    return model.read(world.render(CAMERA).rgb)
+
+
+@pytest.mark.parametrize("info", DETECTORS, ids=lambda info: info.name)
+def test_each_detector_reads_its_own_weights_and_records_the_command_that_remakes_them(info):
+    (data,) = info.data
+    weights = data.removeprefix("cegis.runtime.sim:weights/")
+    module = load_factory(info.factory)({})
+    assert module.weights == weights and module.model is shipped_model(weights)
+    assert shipped_file(weights).is_file()
+    # The file was made by train-perception with its defaults for this module: the command
+    # recorded inside it is what `cegis train-perception NAME --replace-shipped` runs.
+    assert module.model.info["command"] == (
+        f"cegis train-perception {info.name} --seed 0 --frames {FRAMES[info.name]} "
+        "--epochs 20 --threads 1"
+    )
+
+
+def test_the_400_frame_detector_reads_a_red_car_at_about_half_its_distance():
+    # The colour confusion of the issue: a red broken car behind cones 20 m ahead reads at
+    # 0.49-0.70 d with 400 training frames; the 2,000-frame detector reads it within the
+    # quantisation of the box height.
+    world = blockade_world(hue=0.02, yaw=0.0, traffic_shift=0.0)
+    few = _estimate(shipped_model("cone_detector_400.pt"), world, 20.0)
+    many = _estimate(shipped_model(), world, 20.0)
+    assert 0.45 * 20 < few < 0.75 * 20 and 0.9 * 20 < many < 1.2 * 20
 
 
 def test_near_cones_are_found_and_far_ones_missed():
