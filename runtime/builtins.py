@@ -130,6 +130,22 @@ CONE_BLOCKADE = WorldInfo(
     observables=(Quantity("road.heading", "rad", "direction of the road"),),
 )
 
+
+def _cone_detector(name: str, cls: str, doc: str) -> PerceptionInfo:
+    """A cone detector of runtime/sim/perception/cone_detector.py: class `cls`, reading the
+    weights file `<name>.pt`."""
+    return PerceptionInfo(
+        name=name,
+        doc=doc,
+        factory=f"cegis.runtime.sim.perception.cone_detector:{cls}",
+        unit="m",
+        estimates="blockade.distance",
+        worlds=("pybullet.cone_blockade",),
+        options=CAMERA_OPTIONS,
+        data=(f"cegis.runtime.sim:weights/{name}.pt",),
+    )
+
+
 BUILTINS = Plugin(
     worlds=(STRAIGHT_ROAD, CONE_BLOCKADE),
     agent_kinds=(CAR, BLOCKADE, FOLLOWER),
@@ -157,27 +173,17 @@ BUILTINS = Plugin(
             unit="m/s",
             estimates="speed",
         ),
-        PerceptionInfo(
-            name="cone_detector",
-            doc="Front camera -> small CNN cone detector -> distance from the box; inf when no "
+        _cone_detector(
+            "cone_detector",
+            "ConeDetector",
+            "Front camera -> small CNN cone detector -> distance from the box; inf when no "
             "cone is detected.",
-            factory="cegis.runtime.sim.perception.cone_detector:ConeDetector",
-            unit="m",
-            estimates="blockade.distance",
-            worlds=("pybullet.cone_blockade",),
-            options=CAMERA_OPTIONS,
-            data=("cegis.runtime.sim:weights/cone_detector.pt",),
         ),
-        PerceptionInfo(
-            name="cone_detector_400",
-            doc="cone_detector's network trained on 400 frames instead of 2,000: it reads red "
+        _cone_detector(
+            "cone_detector_400",
+            "ConeDetector400",
+            "cone_detector's network trained on 400 frames instead of 2,000: it reads red "
             "and orange broken cars at about half their distance from 3 to 30 m.",
-            factory="cegis.runtime.sim.perception.cone_detector:ConeDetector400",
-            unit="m",
-            estimates="blockade.distance",
-            worlds=("pybullet.cone_blockade",),
-            options=CAMERA_OPTIONS,
-            data=("cegis.runtime.sim:weights/cone_detector_400.pt",),
         ),
     ),
 )
