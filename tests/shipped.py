@@ -3,6 +3,7 @@ made absolute, and small-world replacements."""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -26,3 +27,23 @@ def shipped_scenario(name: str, replace: Mapping[str, str] | None = None) -> str
         assert old in text, old
         text = text.replace(old, new)
     return text
+
+
+def with_settings(text: str, **lines: str) -> str:
+    """TEXT with each settings line `KEY ...` (falsify, synthesize, learn, certify) replaced by
+    `KEY VALUE` for each KEY=VALUE given (each line must occur)."""
+    for key, value in lines.items():
+        text, count = re.subn(rf"^{key} .*$", f"{key} {value}", text, flags=re.M)
+        assert count == 1, key
+    return text
+
+
+#: The loop's settings cut to a few samples and steps: a check runs in seconds per iteration.
+TINY_LOOP = {
+    "falsify": "sampler random, budget 2, seed 0",
+    "synthesize": (
+        "select inner, restarts 2, steps 5, iterations 1, attack 8, attack_steps 1, checks 50, "
+        "seed 0"
+    ),
+    "certify": "n 2, confidence 0.9",
+}

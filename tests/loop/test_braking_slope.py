@@ -3,12 +3,11 @@ case study, under `cegis simulate`, `falsify`, `synth` and `check` on a short wo
 budgets)."""
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
 import pytest
-from shipped import shipped_scenario
+from shipped import TINY_LOOP, shipped_scenario, with_settings
 
 from cegis.cli import main
 from cegis.runtime.falsify.store import Store
@@ -21,15 +20,7 @@ def scenario(tmp_path_factory) -> Path:
     text = shipped_scenario(
         "braking_confused_slope", {"terminate after 15 s": "terminate after 4 s"}
     )
-    text = re.sub(r"^falsify .*$", "falsify sampler random, budget 2, seed 0", text, flags=re.M)
-    text = re.sub(
-        r"^synthesize .*$",
-        "synthesize select inner, restarts 2, steps 5, iterations 1, attack 8, attack_steps 1, "
-        "checks 50, seed 0",
-        text,
-        flags=re.M,
-    )
-    text = re.sub(r"^certify .*$", "certify n 2, confidence 0.9", text, flags=re.M)
+    text = with_settings(text, **TINY_LOOP)
     path = tmp_path_factory.mktemp("slope") / "braking_confused_slope.scn"
     path.write_text(text)
     return path

@@ -3,11 +3,10 @@
 state line refused in one line with exit 2."""
 
 import json
-import re
 from pathlib import Path
 
 import pytest
-from shipped import SMALL_LANE, shipped_scenario
+from shipped import SMALL_LANE, TINY_LOOP, shipped_scenario, with_settings
 
 from cegis.cli import main
 from cegis.runtime.falsify.store import Store
@@ -16,15 +15,7 @@ from cegis.runtime.falsify.store import Store
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory) -> Path:
     text = shipped_scenario("lane_pid", SMALL_LANE)
-    text = re.sub(r"^falsify .*$", "falsify sampler random, budget 3, seed 0", text, flags=re.M)
-    text = re.sub(
-        r"^synthesize .*$",
-        "synthesize select inner, restarts 2, steps 10, iterations 2, attack 16, attack_steps 1, "
-        "checks 100, seed 0",
-        text,
-        flags=re.M,
-    )
-    text = re.sub(r"^certify .*$", "certify n 2, confidence 0.9", text, flags=re.M)
+    text = with_settings(text, **TINY_LOOP)
     path = tmp_path_factory.mktemp("pid") / "lane_pid.scn"
     path.write_text(text)
     return path
@@ -77,7 +68,7 @@ def test_check_runs_an_iteration(scenario, tmp_path):
     assert code == {"success": 0, "failure": 1}[result["status"]]
     (iteration,) = result["iterations"]
     assert set(iteration["controller"]) == {"p1", "p2", "p3"}
-    assert iteration["falsification"]["simulations"] == 3
+    assert iteration["falsification"]["simulations"] == 2
 
 
 def test_a_bad_state_declaration_is_one_line_with_its_position_and_exit_2(
