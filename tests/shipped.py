@@ -29,7 +29,7 @@ def shipped_scenario(name: str, replace: Mapping[str, str] | None = None) -> str
     return text
 
 
-def with_settings(text: str, **lines: str) -> str:
+def with_setting_lines(text: str, **lines: str) -> str:
     """TEXT with each settings line `KEY ...` (falsify, synthesize, learn, certify) replaced by
     `KEY VALUE` for each KEY=VALUE given (each line must occur)."""
     for key, value in lines.items():

@@ -3,17 +3,16 @@
 `cegis model fit`, cegis.check result.json (the commands are wrappers over them)."""
 
 import dataclasses
-import hashlib
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fake_runs import lane_run
+from shipped import shipped_scenario
 
 import cegis
 from cegis.cli import main
-from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.trace import PerceptionTrace, Trace
 
 ROOT = Path(__file__).resolve().parents[2]
 LANE = ROOT / "scenarios" / "lane.scn"
@@ -82,38 +81,10 @@ def test_check_returns_result_json_typed(tmp_path):
     assert result.out == tmp_path / "run" and (result.out / "report.html").is_file()
 
 
-def _trace(rng):
-    n = 30
-    theta = rng.uniform(-0.3, 0.3) + np.linspace(0, 0.05, n)
-    d = rng.uniform(-0.8, 0.8) + np.linspace(0, 0.1, n)
-    e = np.where(theta > 0.2, -1.7, 0.0) + rng.uniform(-0.02, 0.02, n)
-    signals = {"d": d, "theta": theta, "v": np.full(n, 6.0)}
-    return Trace(dt=0.05, signals=signals, perception={"d_hat": PerceptionTrace("d", d + e, d)})
-
-
 def test_learn_gives_the_model_cegis_model_fit_writes(tmp_path, capsys):
-    text = LANE.read_text().replace(
-        'import "../specs/lane.mtl"', f'import "{ROOT / "specs" / "lane.mtl"}"'
-    )
     scenario = tmp_path / "lane.scn"
-    scenario.write_text(text)
-    folder = tmp_path / "run"
-    problem = {
-        "kind": "scenario",
-        "scenario": str(scenario),
-        "sha256": hashlib.sha256(scenario.read_bytes()).hexdigest(),
-        "name": "lane_keeping",
-        "controller": {"p1": -0.5, "p2": -0.8},
-        "specs": ["bounded", "settles"],
-        "camera_size": None,
-        "horizon": None,
-    }
-    rng = np.random.default_rng(0)
-    with Store(folder / "store.sqlite") as store:
-        store.set_config({"sampler": "random", "budget": 12, "seed": 1, "problem": problem})
-        for i in range(12):
-            robustness = {"bounded": -0.5 if i % 3 else 0.2, "settles": 0.1}
-            store.record(Sample(i, {"d0": 0.0}, robustness), _trace(rng) if i % 3 else None)
+    scenario.write_text(shipped_scenario("lane"))
+    folder = lane_run(tmp_path / "run", scenario)
     assert main(["model", "fit", str(folder), "--out", str(tmp_path / "cli.json")]) == 0
     model = cegis.learn([folder], out=tmp_path / "api.json")
     written = json.loads((tmp_path / "cli.json").read_text())

@@ -1,16 +1,14 @@
 """`cegis model fit|show|plot` on run folders: a hand-made one, and a real short campaign."""
 
-import hashlib
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
+from fake_runs import lane_run
 from learning_helpers import ROOT
 
 from cegis.cli import main
-from cegis.runtime.falsify.store import Sample, Store
-from cegis.runtime.trace import PerceptionTrace, Trace
+from cegis.runtime.falsify.store import Store
 
 
 def _scenario_copy(folder: Path, horizon: str = "4 s") -> Path:
@@ -23,40 +21,10 @@ def _scenario_copy(folder: Path, horizon: str = "4 s") -> Path:
     return path
 
 
-def _trace(rng: np.random.Generator) -> Trace:
-    """A lane trace: the detector is right near theta = 0 and 1.7 m off beyond 0.2 rad."""
-    n = 30
-    theta = rng.uniform(-0.3, 0.3) + np.linspace(0, 0.05, n)
-    d = rng.uniform(-0.8, 0.8) + np.linspace(0, 0.1, n)
-    e = np.where(theta > 0.2, -1.7, 0.0) + rng.uniform(-0.02, 0.02, n)
-    signals = {"d": d, "theta": theta, "v": np.full(n, 6.0)}
-    return Trace(dt=0.05, signals=signals, perception={"d_hat": PerceptionTrace("d", d + e, d)})
-
-
 @pytest.fixture
 def run_dir(tmp_path) -> Path:
-    """A run folder as `cegis falsify` writes it: config naming the scenario, 12 samples,
-    8 of them counterexamples with their traces."""
-    scenario = _scenario_copy(tmp_path)
-    folder = tmp_path / "run"
-    rng = np.random.default_rng(0)
-    problem = {
-        "kind": "scenario",
-        "scenario": str(scenario),
-        "sha256": hashlib.sha256(scenario.read_bytes()).hexdigest(),
-        "name": "lane_keeping",
-        "controller": {"p1": -0.5, "p2": -0.8},
-        "specs": ["bounded", "settles"],
-        "camera_size": None,
-        "horizon": None,
-    }
-    with Store(folder / "store.sqlite") as store:
-        store.set_config({"sampler": "random", "budget": 12, "seed": 1, "problem": problem})
-        for i in range(12):
-            violated = i % 3 != 0
-            robustness = {"bounded": -0.5 if violated else 0.2, "settles": 0.1}
-            store.record(Sample(i, {"d0": 0.0}, robustness), _trace(rng) if violated else None)
-    return folder
+    """A run folder as `cegis falsify` writes it (tests/fake_runs.py)."""
+    return lane_run(tmp_path / "run", _scenario_copy(tmp_path))
 
 
 def test_fit_show_and_plot_a_run(run_dir, tmp_path, capsys):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from shipped import TINY_LOOP, shipped_scenario, with_settings
+from shipped import TINY_LOOP, shipped_scenario, with_setting_lines
 
 from cegis.cli import main
 from cegis.runtime.falsify.store import Store
@@ -20,7 +20,7 @@ def scenario(tmp_path_factory) -> Path:
     text = shipped_scenario(
         "braking_confused_slope", {"terminate after 15 s": "terminate after 4 s"}
     )
-    text = with_settings(text, **TINY_LOOP)
+    text = with_setting_lines(text, **TINY_LOOP)
     path = tmp_path_factory.mktemp("slope") / "braking_confused_slope.scn"
     path.write_text(text)
     return path

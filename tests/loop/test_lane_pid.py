@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from shipped import SMALL_LANE, TINY_LOOP, shipped_scenario, with_settings
+from shipped import SMALL_LANE, TINY_LOOP, shipped_scenario, with_setting_lines
 
 from cegis.cli import main
 from cegis.runtime.falsify.store import Store
@@ -15,7 +15,7 @@ from cegis.runtime.falsify.store import Store
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory) -> Path:
     text = shipped_scenario("lane_pid", SMALL_LANE)
-    text = with_settings(text, **TINY_LOOP)
+    text = with_setting_lines(text, **TINY_LOOP)
     path = tmp_path_factory.mktemp("pid") / "lane_pid.scn"
     path.write_text(text)
     return path
