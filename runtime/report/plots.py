@@ -153,7 +153,9 @@ def plot_proof(record: dict[str, Any], title: str, path: Path) -> Path:
     """The boxes of proof.json in two of X_M^0's dimensions: proved ones green, unproved ones red
     (drawn over them, so a red patch is where some slice along the other dimensions is
     unproved), the counterexample's start as a black cross. The two dimensions are the ones the
-    unproved boxes were split along most (the first two when every box is proved)."""
+    unproved boxes were split along most (the first two when every box is proved). Boxes that
+    differ only in the other dimensions project to one rectangle, drawn once with its edges, so
+    the splits show."""
     boxes = record["boxes"]
     dims = boxes["dimensions"]
     items = boxes["list"]
@@ -171,18 +173,21 @@ def plot_proof(record: dict[str, Any], title: str, path: Path) -> Path:
         params.sort()
     shown = params[:2]
     fig, ax = plt.subplots(figsize=(6.5, 5.0))
-    edge = "white" if len(items) <= 400 else "none"  # many thin boxes: edges would hide them
-    for proved, colour in ((True, "tab:green"), (False, "tab:red")):
-        patches = []
-        for b in items:
-            if b["proved"] != proved:
-                continue
-            x0, x1 = b["low"][shown[0]], b["high"][shown[0]]
-            y0, y1 = (b["low"][shown[1]], b["high"][shown[1]]) if len(shown) > 1 else (0.0, 1.0)
-            patches.append(plt.Rectangle((x0, y0), x1 - x0, y1 - y0))
+    for proved, colour, edge in ((True, "tab:green", "darkgreen"), (False, "tab:red", "darkred")):
+        rectangles = {
+            (
+                b["low"][shown[0]],
+                b["high"][shown[0]],
+                *((b["low"][shown[1]], b["high"][shown[1]]) if len(shown) > 1 else (0.0, 1.0)),
+            )
+            for b in items
+            if b["proved"] == proved
+        }
+        patches = [plt.Rectangle((x0, y0), x1 - x0, y1 - y0) for x0, x1, y0, y1 in rectangles]
+        lw = 0.4 if len(rectangles) <= 2000 else 0.0  # beyond, edges would hide the faces
         alpha = 0.55 if proved else 0.8
         ax.add_collection(
-            PatchCollection(patches, facecolor=colour, edgecolor=edge, lw=0.3, alpha=alpha)
+            PatchCollection(patches, facecolor=colour, edgecolor=edge, lw=lw, alpha=alpha)
         )
     example = record.get("counterexample")
     names = [dims[j]["name"] for j in shown]
@@ -204,12 +209,26 @@ def plot_proof(record: dict[str, Any], title: str, path: Path) -> Path:
         ax.set_yticks([])
     share = 100 * record["unproved_share"]
     status = "proved" if record["status"] == "proved" else f"not proved: {share:.3g}% unproved"
-    ax.set_title(
-        f"{title}\n{status} ({boxes['proved']} boxes proved, green; {boxes['unproved']} "
-        f"unproved, red), {record['perception']} perception",
-        fontsize=9,
+    caption = (
+        f"{status} ({boxes['proved']} boxes proved, green; {boxes['unproved']} unproved, red), "
+        f"{record['perception']} perception"
     )
+    ax.set_title("\n".join([*_wrapped(title), *_wrapped(caption)]), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _wrapped(text: str, width: int = 70) -> list[str]:
+    """`text` in lines of at most about `width` characters (what fits a 6.5 inch title at 9
+    points), broken only after a comma so that a value keeps its unit."""
+    lines: list[str] = []
+    for part in text.split(", "):
+        if lines and len(lines[-1]) + 2 + len(part) <= width:
+            lines[-1] += ", " + part
+        else:
+            if lines:
+                lines[-1] += ","
+            lines.append(part)
+    return lines

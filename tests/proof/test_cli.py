@@ -131,3 +131,18 @@ def test_the_report_of_a_run_shows_its_proof(tmp_path):
 
     page = write_report(out, load(SYNTH / "toy.scn")).read_text()
     assert "Proof on the surrogate (cegis prove): proved" in page
+
+
+def test_the_plot_title_breaks_only_after_a_comma():
+    """A long controller fits the figure's width and keeps every value with its unit."""
+    from cegis.runtime.report.plots import _wrapped
+
+    title = "emergency_braking_confused_slope: p1 = 25 m, p2 = 7.49 m/s, p3 = 1.06 m, p4 = 35 m"
+    lines = _wrapped(title)
+    assert lines == [
+        "emergency_braking_confused_slope: p1 = 25 m, p2 = 7.49 m/s,",
+        "p3 = 1.06 m, p4 = 35 m",
+    ]
+    assert _wrapped("lane_keeping: p1 = -4.198, p2 = -0.2245") == [
+        "lane_keeping: p1 = -4.198, p2 = -0.2245"
+    ]
