@@ -394,7 +394,9 @@ class LearnSettings:
     tightest band). `region` "safe" keeps each trace up to its first exit from phi_M's safe set,
     "all" every step. `folds` > 1 also measures the model's held-out coverage: the share of each
     trace's perception samples inside the model learned without it, `folds`-fold over whole
-    traces (0: not measured; it costs `folds` more fits).
+    traces (0: not measured; it costs `folds` more fits). `choose` "score" chooses the number of
+    clusters by those folds instead of `bound`: the least cross-validated interval score at
+    level `coverage` (runtime/learning/coverage.py), which weighs width against held-out misses.
     """
 
     method: str = field(default="gmm", metadata={"choices": ("kmeans", "gmm")})
@@ -406,6 +408,8 @@ class LearnSettings:
     margin: float = field(default=0.0, metadata={"min": 0.0, "max": 100.0})
     region: str = field(default="safe", metadata={"choices": ("safe", "all")})
     folds: int = field(default=0, metadata={"min": 0, "max": 20})
+    choose: str = field(default="width", metadata={"choices": ("width", "score")})
+    coverage: float = field(default=0.9, metadata={"min": 0.5, "max": 0.999})
     seed: int = field(default=0, metadata=SEED)
 
 

@@ -253,13 +253,15 @@ def learn(
     include_safe: bool = False,
     region: str | None = None,
     folds: int | None = None,
+    choose: str | None = None,
     notes: Callable[[str], None] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> ErrorModel:
     """The perception error model learned from the counterexample traces of falsification run
     folders (`cegis model fit`): the scenario from the runs' config unless `scenario` is
-    given, the learner from its `learn` line (`region` "safe" or "all" and `folds`, the
-    held-out coverage's cross-validation, override it), the safe
+    given, the learner from its `learn` line (`region` "safe" or "all", `folds`, the
+    held-out coverage's cross-validation, and `choose` "width" or "score", how the number of
+    clusters is chosen, override it), the safe
     samples too with `include_safe` (simulated again). With `out`, writes the model file; its
     `to_json()` is that file's record. `notes` gets each remark about the runs."""
     from cegis.runtime.learning.learn import fit_model
@@ -284,6 +286,8 @@ def learn(
         settings = dataclasses.replace(settings, region=region)
     if folds is not None:
         settings = dataclasses.replace(settings, folds=folds)
+    if choose:
+        settings = dataclasses.replace(settings, choose=choose)
     folders = [str(r.folder.resolve()) for r in read]  # readable from any working folder
     model = fit_model(loaded, traces, settings, folders, labels)
     provenance = dict(model.provenance)

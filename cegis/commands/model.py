@@ -48,6 +48,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also measure held-out coverage, FOLDS-fold over whole traces (default: the "
         "scenario's learn setting; 0: not measured)",
     )
+    fit.add_argument(
+        "--choose",
+        choices=("width", "score"),
+        help="how the number of clusters is chosen: by the width bound, or by the least "
+        "cross-validated interval score (needs folds; default: the scenario's learn setting)",
+    )
     show = sub.add_parser("show", help="print a model's clusters and miss regions in words")
     show.add_argument("model", metavar="MODEL.json")
     show.add_argument(
@@ -79,6 +85,7 @@ def _fit(args: argparse.Namespace) -> int:
         include_safe=args.include_safe,
         region=args.region,
         folds=args.folds,
+        choose=args.choose,
         notes=lambda note: print(note, file=sys.stderr),
         progress=_progress("replaying safe samples") if args.include_safe else None,
     )

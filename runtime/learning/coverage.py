@@ -3,11 +3,13 @@
 On the training traces every point is inside by construction; on traces not used for fitting the
 fraction inside says whether more data would change the model. `held_out` measures it without a
 fresh campaign: k-fold cross-validation over whole traces (the points of one trace are not
-independent, so a trace is held out whole).
+independent, so a trace is held out whole). `held_out_score` scores the same folds by the
+interval score, which weighs how much a model allows against how far it misses.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -15,7 +17,7 @@ import numpy as np
 from cegis.diagnostics import CegisError
 from cegis.runtime.learning.data import modelled, point_sets
 from cegis.runtime.scenario import Scenario
-from cegis.runtime.surrogate.error_model import ErrorModel
+from cegis.runtime.surrogate.error_model import ErrorModel, OutputModel
 from cegis.runtime.trace import Trace
 
 
@@ -60,15 +62,87 @@ def held_out(
     """output -> (held-out points inside h_M, held-out points): the traces split at random
     (from `seed`) into `folds` groups, each group's points checked against the model `fit`
     learns from the other groups. Fewer than 2 traces: (0, 0)."""
+    found = _cross_validated(fit, scenario, traces, folds, region, seed, _inside)
+    return {name: (int(rows.sum()), len(rows)) for name, rows in found.items()}
+
+
+def held_out_score(
+    fit: Callable[[Sequence[Trace]], ErrorModel],
+    scenario: Scenario,
+    traces: Sequence[Trace],
+    coverage: float,
+    folds: int = 5,
+    region: str = "safe",
+    seed: int = 0,
+) -> dict[str, tuple[float, int, int]]:
+    """output -> (mean interval score, held-out points inside h_M, held-out points) over the
+    finite errors of the folds of `held_out` (same split for the same `seed`). The score of a
+    held-out error e at x is the length of E(x) plus 2 / (1 - coverage) times the distance from
+    e to E(x) (Gneiting and Raftery's interval score at level `coverage`): a model that allows
+    less is better, unless it misses; missing by a metre costs 2 / (1 - coverage) metres of
+    width. No held-out point: nan."""
+    penalty = 2 / (1 - coverage)
+    found = _cross_validated(
+        fit, scenario, traces, folds, region, seed, lambda m, X, e: _score(m, X, e, penalty)
+    )
+    return {
+        name: (
+            float(rows[:, 0].mean()) if len(rows) else math.nan,
+            int(rows[:, 1].sum()),
+            len(rows),
+        )
+        for name, rows in found.items()
+    }
+
+
+def interval_score(model: OutputModel, X: np.ndarray, e: np.ndarray, penalty: float) -> np.ndarray:
+    """Per point (X [n, k], finite e [n]): the length of the union E(x) plus `penalty` times
+    the distance from e to it (0 inside)."""
+    found = model.intervals(X)
+    active = np.asarray(found.active)
+    low = np.where(active, found.low, np.inf)
+    up = np.where(active, found.up, -np.inf)
+    order = np.argsort(low, axis=-1)
+    low, up = np.take_along_axis(low, order, -1), np.take_along_axis(up, order, -1)
+    reach = np.maximum.accumulate(up, axis=-1)
+    before = np.concatenate([np.full((len(X), 1), -np.inf), reach[:, :-1]], axis=-1)
+    pieces = np.where(np.isfinite(low), np.maximum(up - np.maximum(low, before), 0.0), 0.0)
+    gap = np.maximum(np.maximum(low - e[:, None], e[:, None] - up), 0.0)
+    return pieces.sum(-1) + penalty * gap.min(-1)
+
+
+def _inside(model: OutputModel, X: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """[n, 1]: whether each point lies in h_M."""
+    return model.contains(X, e)[:, None]
+
+
+def _score(model: OutputModel, X: np.ndarray, e: np.ndarray, penalty: float) -> np.ndarray:
+    """[n, 2] over the finite errors: the interval score and whether the point lies in h_M."""
+    finite = np.isfinite(e)
+    X, e = X[finite], e[finite]
+    return np.column_stack([interval_score(model, X, e, penalty), model.contains(X, e)])
+
+
+def _cross_validated(
+    fit: Callable[[Sequence[Trace]], ErrorModel],
+    scenario: Scenario,
+    traces: Sequence[Trace],
+    folds: int,
+    region: str,
+    seed: int,
+    measure: Callable[[OutputModel, np.ndarray, np.ndarray], np.ndarray],
+) -> dict[str, np.ndarray]:
+    """output -> the rows `measure` gives for every fold's held-out points (see `held_out`)."""
     folds = min(folds, len(traces))
-    totals = {r.output: [0, 0] for r in modelled(scenario)}
+    found: dict[str, list[np.ndarray]] = {r.output: [] for r in modelled(scenario)}
     if folds < 2:
-        return {name: (0, 0) for name in totals}
+        return {name: np.zeros((0, 2)) for name in found}
     group = np.random.default_rng(seed).permutation(len(traces)) % folds
     for f in range(folds):
         train = [t for t, g in zip(traces, group, strict=True) if g != f]
         test = [t for t, g in zip(traces, group, strict=True) if g == f]
-        for name, (inside, n) in coverage(fit(train), scenario, test, region).items():
-            totals[name][0] += inside
-            totals[name][1] += n
-    return {name: (inside, n) for name, (inside, n) in totals.items()}
+        model = fit(train)
+        check_matches(model, scenario)
+        for name, points in point_sets(scenario, test, region).items():
+            found[name].append(measure(model.outputs[name], points.X, points.e))
+    return {name: np.concatenate(rows) for name, rows in found.items()}

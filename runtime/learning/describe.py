@@ -35,6 +35,19 @@ def _domain_text(domain: Domain, inputs, units) -> str:
     return box
 
 
+def _scores_text(scores: dict, learner: dict, unit: str) -> str:
+    """`learn choose score`'s table in one line: clusters: score (held-out coverage)."""
+    parts = []
+    for k, row in scores.items():
+        share = f"{row['inside'] / row['total']:.0%}" if row["total"] else "-"
+        parts.append(f"{k}: {_number(row['score'])} ({share})")
+    score = f"interval score [{unit}]" if unit else "interval score"
+    return (
+        f"  {score} at coverage {learner.get('coverage')}, {learner.get('folds')}-fold over "
+        "traces, by number of clusters (held-out coverage): " + ", ".join(parts)
+    )
+
+
 def describe(model: ErrorModel) -> str:
     """The model in words: per output its clusters (domain, band, points) and miss regions."""
     p = model.provenance
@@ -59,6 +72,11 @@ def describe(model: ErrorModel) -> str:
             worst = fit.get("worst_mean_width", 0.0)
             if learner.get("clusters"):
                 chosen = f"; {learner['clusters']} clusters asked for"
+            elif fit.get("scores"):
+                chosen = (
+                    f"; {fit.get('clusters')} clusters by the least held-out interval score "
+                    f"(worst cluster mean width {_number(worst)} {unit}, bound {bound} {unit})"
+                )
             else:
                 verdict = "met" if fit.get("bound_met") else "NOT met"
                 chosen = (
@@ -85,6 +103,8 @@ def describe(model: ErrorModel) -> str:
                 "no detection (inf) possible"
             )
         lines.append("  elsewhere: error 0 (the nominal model)")
+        if fit.get("scores"):
+            lines.append(_scores_text(fit["scores"], learner, unit))
         held = p.get("held_out", {}).get(name)
         if held:
             share = held["inside"] / held["total"] if held["total"] else float("nan")

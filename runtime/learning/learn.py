@@ -31,7 +31,7 @@ import numpy as np
 from cegis.diagnostics import CegisError
 from cegis.runtime.inputs import input_digests, scenario_sha256
 from cegis.runtime.learning.bands import fit_band, fit_domain, loo_box, within
-from cegis.runtime.learning.coverage import held_out
+from cegis.runtime.learning.coverage import held_out, held_out_score
 from cegis.runtime.learning.data import PointSet, modelled, point_sets
 from cegis.runtime.scenario import LearnSettings, Scenario
 from cegis.runtime.settings import check_fields
@@ -42,17 +42,24 @@ from cegis.runtime.trace import Trace
 @dataclass(frozen=True)
 class OutputFit:
     """What the learner found for one output: the number of finite clusters chosen, whether the
-    bound was met, each tried number's worst mean band width, and every point's label (cluster
-    j < J, miss region J + m; order as in the OutputModel)."""
+    bound was met, each tried number's worst mean band width, every point's label (cluster
+    j < J, miss region J + m; order as in the OutputModel) and, with `choose score`, each
+    number's (cross-validated interval score, held-out points inside, held-out points)."""
 
     clusters: int
     bound_met: bool
     tried: Mapping[int, float]
     labels: np.ndarray
+    scores: Mapping[int, tuple[float, int, int]] = dataclasses.field(default_factory=dict)
 
     @property
     def worst_mean_width(self) -> float:
         return self.tried.get(self.clusters, 0.0)
+
+    @property
+    def best_scored(self) -> int:
+        """The number of clusters with the least score (0: none scored)."""
+        return _least_score(self.scores)
 
 
 class ErrorLearner:
@@ -84,13 +91,29 @@ class ErrorLearner:
                 f"learn margin {self.settings.margin:g} widens box domains only: use margin 0 "
                 f"with domain {self.settings.domain}, or domain box"
             )
+        if self.settings.choose == "score" and (self.settings.clusters or self.settings.folds < 2):
+            raise CegisError(
+                "learn choose score chooses the number of clusters by cross-validation: it "
+                f"needs clusters 0 and folds 2-20, not clusters {self.settings.clusters} and "
+                f"folds {self.settings.folds}"
+            )
         self.points_ = point_sets(scenario, traces, self.settings.region, labels)
+        scores = self._scores(scenario, traces) if self.settings.choose == "score" else {}
         outputs: dict[str, OutputModel] = {}
         self.fits_: dict[str, OutputFit] = {}
         for output, data in self.points_.items():
-            outputs[output], self.fits_[output] = self._fit_output(data)
+            outputs[output], self.fits_[output] = self._fit_output(data, scores.get(output))
         provenance = self._provenance(scenario, traces, runs)
-        if self.settings.folds > 1:
+        if scores:
+            provenance["held_out"] = {
+                name: {
+                    "inside": fit.scores[fit.best_scored][1] if fit.best_scored else 0,
+                    "total": fit.scores[fit.best_scored][2] if fit.best_scored else 0,
+                    "folds": self.settings.folds,
+                }
+                for name, fit in self.fits_.items()
+            }
+        elif self.settings.folds > 1:
             params = {**self.get_params(), "folds": 0}
             found = held_out(
                 lambda part: ErrorLearner(**params).fit(scenario, part),
@@ -107,14 +130,41 @@ class ErrorLearner:
         self.model_ = ErrorModel(outputs, provenance)
         return self.model_
 
-    def _fit_output(self, data: PointSet) -> tuple[OutputModel, OutputFit]:
+    def _scores(
+        self, scenario: Scenario, traces: Sequence[Trace]
+    ) -> dict[str, dict[int, tuple[float, int, int]]]:
+        """output -> number of clusters -> (cross-validated interval score, held-out points
+        inside, held-out finite points), for every number up to `max_clusters` (`choose
+        score`). Each number's folds are fitted with that many clusters."""
+        params = {**self.get_params(), "choose": "width", "folds": 0}
+        tables: dict[str, dict[int, tuple[float, int, int]]] = {o: {} for o in self.points_}
+        for k in range(1, self.settings.max_clusters + 1):
+            found = held_out_score(
+                lambda part, k=k: ErrorLearner(**{**params, "clusters": k}).fit(scenario, part),
+                scenario,
+                traces,
+                self.settings.coverage,
+                self.settings.folds,
+                self.settings.region,
+                self.settings.seed,
+            )
+            for output, row in found.items():
+                tables[output][k] = row
+        return tables
+
+    def _fit_output(
+        self, data: PointSet, scores: Mapping[int, tuple[float, int, int]] | None = None
+    ) -> tuple[OutputModel, OutputFit]:
+        """The output's model and fit; `scores` (`choose score`): the number of clusters with
+        the least score, the fewest among equals (no finite held-out point: as `width`)."""
         finite = np.isfinite(data.e)
         X, e = data.X[finite], data.e[finite]
         mean, scale = _standardiser(data.X)
         features = np.column_stack([(X - mean) / scale, _standardised(data.y[finite])])
         limit = loo_box(data.X, self.settings.margin) if len(data.X) else None
         frame = (scale, limit)
-        assignment, tried, chosen = self._choose(features, X, e, frame)
+        fixed = _least_score(scores or {}) or self.settings.clusters
+        assignment, tried, chosen = self._choose(features, X, e, frame, fixed)
         found, _ = self._local(assignment, X, e, frame, self.settings.margin)
         clusters, rank = _ordered(found)
         misses, miss_group = self._miss_regions(data.X[~finite], mean, scale)
@@ -125,7 +175,7 @@ class ErrorLearner:
         labels[~finite] = len(clusters) + miss_rank[miss_group]
         met = self.settings.clusters > 0 or chosen == 0 or tried[chosen] <= self.settings.bound
         model = OutputModel(data.output, data.inputs, tuple(clusters), tuple(miss_regions))
-        return model, OutputFit(chosen, met, tried, labels)
+        return model, OutputFit(chosen, met, tried, labels, dict(scores or {}))
 
     def _local(
         self,
@@ -147,19 +197,20 @@ class ErrorLearner:
         return clusters, [w for _, w in fits]
 
     def _choose(
-        self, features: np.ndarray, X: np.ndarray, e: np.ndarray, frame: tuple[Any, Any]
+        self,
+        features: np.ndarray,
+        X: np.ndarray,
+        e: np.ndarray,
+        frame: tuple[Any, Any],
+        fixed: int,
     ) -> tuple[np.ndarray, dict[int, float], int]:
-        """The clustering of the finite points: with a fixed `clusters`, that many; else the
-        smallest number up to `max_clusters` whose every tight band has a mean width within
-        `bound`, and if no number does, the one with the least worst width with its clusters
-        that miss the bound split in two (`_refine`). Returns the labels, each tried number's
-        worst mean width and the number chosen (0 when there are no points)."""
+        """The clustering of the finite points: with `fixed` > 0, that many; else the smallest
+        number up to `max_clusters` whose every tight band has a mean width within `bound`, and
+        if no number does, the one with the least worst width with its clusters that miss the
+        bound split in two (`_refine`). Returns the labels, each tried number's worst mean
+        width and the number chosen (0 when there are no points)."""
         distinct = len(np.unique(features, axis=0)) if len(e) else 0
-        wanted = (
-            [self.settings.clusters]
-            if self.settings.clusters
-            else range(1, self.settings.max_clusters + 1)
-        )
+        wanted = [fixed] if fixed else range(1, self.settings.max_clusters + 1)
         tried: dict[int, float] = {}
         best: tuple[float, int, np.ndarray] = (math.inf, 0, np.zeros(0, dtype=int))
         for k in sorted({min(k, distinct) for k in wanted} - {0}):
@@ -168,10 +219,10 @@ class ErrorLearner:
             tried[k] = worst
             if worst < best[0]:
                 best = (worst, k, assignment)
-            if self.settings.clusters == 0 and worst <= self.settings.bound:
+            if not fixed and worst <= self.settings.bound:
                 break
         worst, chosen, assignment = best
-        if self.settings.clusters == 0 and chosen and worst > self.settings.bound:
+        if not fixed and chosen and worst > self.settings.bound:
             assignment, widths = self._refine(features, X, e, assignment, frame)
             chosen = len(widths)
             tried[chosen] = max(widths)
@@ -292,6 +343,16 @@ class ErrorLearner:
                     "bound_met": f.bound_met,
                     "worst_mean_width": f.worst_mean_width,
                     "tried": {str(k): w for k, w in f.tried.items()},
+                    **(
+                        {
+                            "scores": {
+                                str(k): {"score": row[0], "inside": row[1], "total": row[2]}
+                                for k, row in f.scores.items()
+                            }
+                        }
+                        if f.scores
+                        else {}
+                    ),
                 }
                 for o, f in self.fits_.items()
             },
@@ -308,6 +369,13 @@ def fit_model(
     """The ErrorModel the scenario's `learn` settings (or `settings`) give for `traces`."""
     settings = scenario.learn if settings is None else settings
     return ErrorLearner(**asdict(settings)).fit(scenario, traces, runs, labels)
+
+
+def _least_score(scores: Mapping[int, tuple[float, int, int]]) -> int:
+    """The number of clusters with the least score, the fewest among equals; 0 when no number
+    has one (no finite held-out point)."""
+    scored = {k: row[0] for k, row in scores.items() if not math.isnan(row[0])}
+    return min(scored, key=lambda k: (scored[k], k)) if scored else 0
 
 
 def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

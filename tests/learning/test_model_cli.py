@@ -71,6 +71,19 @@ def test_a_changed_scenario_is_noted_and_a_region_flag_counts(run_dir, tmp_path,
     assert json.loads(model.read_text())["learner"]["region"] == "all"
 
 
+def test_choose_score_picks_the_clusters_by_cross_validation(run_dir, tmp_path, capsys):
+    model = tmp_path / "model.json"
+    args = ["model", "fit", str(run_dir), "--out", str(model), "--folds", "4", "--choose", "score"]
+    assert main(args) == 0
+    assert "by the least held-out interval score" in capsys.readouterr().out
+    record = json.loads(model.read_text())
+    assert record["learner"]["choose"] == "score"
+    fit = record["fit"]["d_hat"]
+    scores = {int(k): row["score"] for k, row in fit["scores"].items()}
+    assert set(scores) == set(range(1, 21)) and fit["clusters"] == min(scores, key=scores.get)
+    assert record["held_out"]["d_hat"]["folds"] == 4
+
+
 def _config(run_dir: Path) -> str:
     with Store(run_dir / "store.sqlite") as store:
         return json.dumps(store.config())
@@ -87,6 +100,10 @@ def _config(run_dir: Path) -> str:
         (["model", "plot", "{bad}", "--out", "{tmp}/p"], "not a cegis error model"),
         (["model", "fit", "{run}"], "--out"),
         (["model", "frobnicate"], "invalid choice"),
+        (
+            ["model", "fit", "{run}", "--out", "{tmp}/m.json", "--choose", "score"],
+            "needs clusters 0",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(run_dir, tmp_path, capsys, args, words):
