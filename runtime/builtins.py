@@ -72,7 +72,12 @@ BLOCKADE = AgentKindInfo(
         ),
         Quantity("car_yaw", "rad", "yaw of the broken car", default=0.0),
     ),
-    observables=(Quantity("distance", "m", "from the ego's front bumper to the cone line"),),
+    observables=(
+        Quantity("distance", "m", "from the ego's front bumper to the cone line"),
+        Quantity(
+            "car_hue", "", "hue of the broken car, constant (a world parameter a model may use)"
+        ),
+    ),
     actuators=(),
     single=True,
     placed=("ahead", "ego"),

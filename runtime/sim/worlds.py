@@ -166,6 +166,7 @@ class ConeBlockade(StraightRoad):
         hue = _declared(BLOCKADE, "car_hue").value(blockade, name)
         yaw = _declared(BLOCKADE, "car_yaw").value(blockade, name)
         self._add_broken_car(cid, hue, yaw)
+        self.car_hue = hue
         self.follower_name: str | None = None
         follower = agent_of_kind(agents, "Follower")
         if follower is not None:
@@ -222,6 +223,7 @@ class ConeBlockade(StraightRoad):
         front = ego.x + (WHEELBASE + FRONT_OVERHANG) * math.cos(ego.yaw)
         name = self.blockade.name if self.blockade else "blockade"
         values[f"{name}.distance"] = self.cone_x - front
+        values[f"{name}.car_hue"] = self.car_hue
         if self.follower_name is not None:
             follower = self.cars[self.follower_name].pose()
             rear = ego.x - REAR_OVERHANG * math.cos(ego.yaw)
