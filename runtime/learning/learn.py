@@ -105,14 +105,14 @@ class ErrorLearner:
             outputs[output], self.fits_[output] = self._fit_output(data, scores.get(output))
         provenance = self._provenance(scenario, traces, runs)
         if scores:
-            provenance["held_out"] = {
-                name: {
-                    "inside": fit.scores[fit.best_scored][1] if fit.best_scored else 0,
-                    "total": fit.scores[fit.best_scored][2] if fit.best_scored else 0,
+            provenance["held_out"] = {}
+            for name, fit in self.fits_.items():
+                _, inside, total = fit.scores.get(fit.best_scored, (math.nan, 0, 0))
+                provenance["held_out"][name] = {
+                    "inside": inside,
+                    "total": total,
                     "folds": self.settings.folds,
                 }
-                for name, fit in self.fits_.items()
-            }
         elif self.settings.folds > 1:
             params = {**self.get_params(), "folds": 0}
             found = held_out(
@@ -337,25 +337,7 @@ class ErrorLearner:
                 "points": {o: len(p) for o, p in self.points_.items()},
                 "no_detection": {o: int(np.isinf(p.e).sum()) for o, p in self.points_.items()},
             },
-            "fit": {
-                o: {
-                    "clusters": f.clusters,
-                    "bound_met": f.bound_met,
-                    "worst_mean_width": f.worst_mean_width,
-                    "tried": {str(k): w for k, w in f.tried.items()},
-                    **(
-                        {
-                            "scores": {
-                                str(k): {"score": row[0], "inside": row[1], "total": row[2]}
-                                for k, row in f.scores.items()
-                            }
-                        }
-                        if f.scores
-                        else {}
-                    ),
-                }
-                for o, f in self.fits_.items()
-            },
+            "fit": {o: _fit_json(f) for o, f in self.fits_.items()},
         }
 
 
@@ -369,6 +351,22 @@ def fit_model(
     """The ErrorModel the scenario's `learn` settings (or `settings`) give for `traces`."""
     settings = scenario.learn if settings is None else settings
     return ErrorLearner(**asdict(settings)).fit(scenario, traces, runs, labels)
+
+
+def _fit_json(fit: OutputFit) -> dict[str, Any]:
+    """The model file's record of how an output's clusters were chosen."""
+    record: dict[str, Any] = {
+        "clusters": fit.clusters,
+        "bound_met": fit.bound_met,
+        "worst_mean_width": fit.worst_mean_width,
+        "tried": {str(k): w for k, w in fit.tried.items()},
+    }
+    if fit.scores:
+        record["scores"] = {
+            str(k): {"score": score, "inside": inside, "total": total}
+            for k, (score, inside, total) in fit.scores.items()
+        }
+    return record
 
 
 def _least_score(scores: Mapping[int, tuple[float, int, int]]) -> int:
