@@ -412,6 +412,21 @@ class LearnSettings:
     coverage: float = field(default=0.9, metadata={"min": 0.5, "max": 0.999})
     seed: int = field(default=0, metadata=SEED)
 
+    def conflict(self) -> str | None:
+        """Why these settings cannot be used together (None: they can): what no field's own
+        declaration says. The learner refuses them; lint does not see them yet."""
+        if self.margin > 0 and self.domain != "box":
+            return (
+                f"learn margin {self.margin:g} widens box domains only: use margin 0 with domain "
+                f"{self.domain}, or domain box"
+            )
+        if self.choose == "score" and (self.clusters or self.folds < 2):
+            return (
+                "learn choose score chooses the number of clusters by cross-validation: it needs "
+                f"clusters 0 and folds 2-20, not clusters {self.clusters} and folds {self.folds}"
+            )
+        return None
+
 
 @dataclass(frozen=True)
 class CertifySettings:

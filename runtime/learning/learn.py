@@ -86,17 +86,9 @@ class ErrorLearner:
         """Learn E for every output with an `E(...)` term from `traces` (`runs`: the folders
         they came from, for the provenance; `labels` name the traces in error messages)."""
         check_fields(self.settings, lambda name: f"learn {name}")
-        if self.settings.margin > 0 and self.settings.domain != "box":
-            raise CegisError(
-                f"learn margin {self.settings.margin:g} widens box domains only: use margin 0 "
-                f"with domain {self.settings.domain}, or domain box"
-            )
-        if self.settings.choose == "score" and (self.settings.clusters or self.settings.folds < 2):
-            raise CegisError(
-                "learn choose score chooses the number of clusters by cross-validation: it "
-                f"needs clusters 0 and folds 2-20, not clusters {self.settings.clusters} and "
-                f"folds {self.settings.folds}"
-            )
+        conflict = self.settings.conflict()
+        if conflict:
+            raise CegisError(conflict)
         self.points_ = point_sets(scenario, traces, self.settings.region, labels)
         scores = self._scores(scenario, traces) if self.settings.choose == "score" else {}
         outputs: dict[str, OutputModel] = {}
