@@ -1,7 +1,9 @@
 """The `falsify`, `synthesize`, `learn` and `certify` statements: keys are the fields of the
 runtime's settings dataclasses (an unknown key is an error at its position, with a
 did-you-mean hint), values are checked against each field's declaration
-(cegis.runtime.settings: choices, min, max), so lint refuses every value the run would."""
+(cegis.runtime.settings: choices, min, max), and settings that cannot go together (the
+dataclass's `conflict()`) are an error at the statement, so lint refuses every line the run
+would."""
 
 from __future__ import annotations
 
@@ -25,9 +27,9 @@ SETTINGS: dict[str, type] = {
 def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) -> Any:
     fields = {f.name: f for f in dataclasses.fields(cls)}
     values: dict[str, Any] = {}
-    for node in nodes:
-        if node.kind != kind:
-            continue
+    mine = [node for node in nodes if node.kind == kind]
+    refused = False
+    for node in mine:
         for setting in node.settings:
             key = setting.key.name
             if key not in fields:
@@ -37,6 +39,7 @@ def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) 
                     f"unknown {kind} setting {key!r}",
                     suggest(key, fields, f"{kind} settings"),
                 )
+                refused = True
                 continue
             if key in values:
                 ctx.error(setting.key.span, "E202", f"setting {key!r} is given twice")
@@ -44,7 +47,14 @@ def settings(ctx: Context, nodes: list[ast.SettingsDecl], kind: str, cls: type) 
             value = _setting_value(ctx, setting, type(fields[key].default))
             if value is not None and _declared(ctx, setting, value, fields[key], kind):
                 values[key] = value
-    return cls(**values)
+            else:
+                refused = True
+    result = cls(**values)
+    conflict = getattr(result, "conflict", None)
+    why = conflict() if conflict and mine and not refused else None
+    if why:
+        ctx.error(mine[-1].span, "E406", why)
+    return result
 
 
 def _declared(

@@ -414,7 +414,7 @@ class LearnSettings:
 
     def conflict(self) -> str | None:
         """Why these settings cannot be used together (None: they can): what no field's own
-        declaration says. The learner refuses them; lint does not see them yet."""
+        declaration says. Lint reports it at the `learn` line; the learner refuses it."""
         if self.margin > 0 and self.domain != "box":
             return (
                 f"learn margin {self.margin:g} widens box domains only: use margin 0 with domain "

@@ -220,9 +220,33 @@ def test_a_learn_setting_takes_its_declared_limit_and_refuses_beyond_it(name, si
     beyond = limit - step if side == "min" else limit + step
     shipped = next(line for line in LANE.splitlines() if line.startswith("learn "))
     for value, codes in ((limit, []), (beyond, ["E406"])):
-        text = LANE.replace(shipped, f"learn {name} {value}")
+        text = LANE.replace(shipped, f"learn domain box, {name} {value}")
         found = [d for d in analyze(text, "/w/s.scn").diagnostics if d.is_error]
         assert [d.code for d in found] == codes, (name, value, [d.message for d in found])
         if codes:
             bound = "at least" if side == "min" else "at most"
             assert f"must be {bound} {limit:g}" in found[0].message
+
+
+@pytest.mark.parametrize(
+    ("line", "says"),
+    [
+        ("learn margin 0.2", "widens box domains only"),
+        ("learn domain oblique, margin 0.2", "widens box domains only"),
+        ("learn choose score", "it needs clusters 0 and folds 2-20"),
+        ("learn choose score, folds 5, clusters 3", "not clusters 3 and folds 5"),
+    ],
+)
+def test_learn_settings_that_cannot_go_together_are_a_lint_error_at_the_learn_line(line, says):
+    shipped = next(x for x in LANE.splitlines() if x.startswith("learn "))
+    text = LANE.replace(shipped, line)
+    (error,) = [d for d in analyze(text, "/w/s.scn").diagnostics if d.is_error]
+    assert error.code == "E406" and says in error.message, error.format()
+    assert (error.line, error.column) == (text[: text.index(line)].count("\n") + 1, 1)
+
+
+def test_a_refused_learn_value_is_not_also_reported_as_a_conflict():
+    shipped = next(x for x in LANE.splitlines() if x.startswith("learn "))
+    text = LANE.replace(shipped, "learn choose score, folds 50")
+    errors = [d for d in analyze(text, "/w/s.scn").diagnostics if d.is_error]
+    assert [d.code for d in errors] == ["E406"] and "folds must be at most 20" in errors[0].message
