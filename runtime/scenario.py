@@ -375,19 +375,21 @@ def episode_problem(step: float, horizon: float) -> str | None:
 
 
 #: The kinds of cluster domain D_j (`learn domain`, see runtime/learning/bands.py).
-DOMAINS = ("box", "oblique", "hull")
+DOMAINS = ("box", "oblique", "hull", "cell")
 
 
 @dataclass(frozen=True)
 class LearnSettings:
     """How the perception error model E is learned from counterexamples (`learn` line).
 
-    The clusters of each output are found by `method` in the standardised X_M x Y_i space:
-    `clusters` fixes their number; 0 chooses the smallest number up to `max_clusters` whose every
-    cluster has a mean band width (over its own points) of at most `bound` (SI, the output's
-    unit). `domain` is the kind of each cluster's domain D_j: the paper's smallest axis-aligned
-    `box`, a box in the cluster's principal axes (`oblique`) or its convex `hull` (see
-    runtime/learning/bands.py). Points
+    The clusters of each output are found by `method`: `gmm` or `kmeans` in the standardised
+    X_M x Y_i space, or `tree`, the leaves of a tree over the E inputs grown by the split that
+    narrows the bands most (runtime/learning/learn.py). `clusters` fixes their number; 0 chooses
+    the smallest number up to `max_clusters` whose every cluster has a mean band width (over its
+    own points) of at most `bound` (SI, the output's unit). `domain` is the kind of each
+    cluster's domain D_j: the paper's smallest axis-aligned `box`, a box in the cluster's
+    principal axes (`oblique`), its convex `hull` (see runtime/learning/bands.py), or (with
+    `tree`) its leaf's whole `cell` within the box of the data, with a constant band. Points
     where nothing was detected (+inf) form miss regions: single-linkage groups whose
     members lie within `miss_gap` (standardised X_M units) of one another. Boxes and bands are
     widened by `margin` times their leave-one-out margins (0: the paper's smallest box and
@@ -399,8 +401,8 @@ class LearnSettings:
     level `coverage` (runtime/learning/coverage.py), which weighs width against held-out misses.
     """
 
-    method: str = field(default="gmm", metadata={"choices": ("kmeans", "gmm")})
-    domain: str = field(default="hull", metadata={"choices": DOMAINS})
+    method: str = field(default="tree", metadata={"choices": ("kmeans", "gmm", "tree")})
+    domain: str = field(default="cell", metadata={"choices": DOMAINS})
     clusters: int = field(default=0, metadata={"min": 0, "max": 50})
     max_clusters: int = field(default=20, metadata={"min": 1, "max": 50})
     bound: float = field(default=0.5, metadata={"min": 0.0})
@@ -419,6 +421,11 @@ class LearnSettings:
             return (
                 f"learn margin {self.margin:g} widens box domains only: use margin 0 with domain "
                 f"{self.domain}, or domain box"
+            )
+        if self.domain == "cell" and self.method != "tree":
+            return (
+                f"learn domain cell is a tree leaf's cell: it needs method tree, not method "
+                f"{self.method}"
             )
         if self.choose == "score" and (self.clusters or self.folds < 2):
             return (

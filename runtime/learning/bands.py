@@ -64,6 +64,15 @@ def fit_band(
     return Cluster(domain, low, up, int(len(X))), width
 
 
+def flat_band(e: np.ndarray, domain: Domain) -> tuple[Cluster, float]:
+    """The constant band [min e, max e] over `domain` and its width: the band of a tree leaf's
+    whole cell (`domain cell`), where linear ends fitted to the points would be extrapolated
+    far from them."""
+    k = len(domain.low)
+    low, up = Linear((0.0,) * k, float(e.min())), Linear((0.0,) * k, float(e.max()))
+    return Cluster(domain, low, up, int(len(e))), float(up.bias - low.bias)
+
+
 def fit_domain(X: np.ndarray, kind: str = "box", scale: np.ndarray | None = None) -> Domain:
     """The smallest domain of `kind` (see DOMAINS) holding the rows of X [n, k]; `scale`: the
     inputs' spreads, by which they are standardised to find principal axes and hulls. Every

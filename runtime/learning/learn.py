@@ -30,7 +30,14 @@ import numpy as np
 
 from cegis.diagnostics import CegisError
 from cegis.runtime.inputs import input_digests, scenario_sha256
-from cegis.runtime.learning.bands import fit_band, fit_domain, loo_box, within
+from cegis.runtime.learning.bands import (
+    bounding_box,
+    fit_band,
+    fit_domain,
+    flat_band,
+    loo_box,
+    within,
+)
 from cegis.runtime.learning.coverage import held_out, held_out_score
 from cegis.runtime.learning.data import PointSet, modelled, point_sets
 from cegis.runtime.scenario import LearnSettings, Scenario
@@ -156,8 +163,8 @@ class ErrorLearner:
         limit = loo_box(data.X, self.settings.margin) if len(data.X) else None
         frame = (scale, limit)
         fixed = _least_score(scores or {}) or self.settings.clusters
-        assignment, tried, chosen = self._choose(features, X, e, frame, fixed)
-        found, _ = self._local(assignment, X, e, frame, self.settings.margin)
+        assignment, tried, chosen, cells = self._choose(features, X, e, frame, fixed)
+        found, _ = self._local(assignment, X, e, frame, self.settings.margin, cells)
         clusters, rank = _ordered(found)
         misses, miss_group = self._miss_regions(data.X[~finite], mean, scale)
         misses = [dataclasses.replace(m, domain=within(m.domain, limit)) for m in misses]
@@ -176,13 +183,17 @@ class ErrorLearner:
         e: np.ndarray,
         frame: tuple[np.ndarray, Box | None],
         margin: float = 0.0,
+        cells: Sequence[Box] | None = None,
     ) -> tuple[list[Cluster], list[float]]:
         """Each cluster's local model (its domain of the `domain` kind, within the data's box,
-        and its band) and its tight band's mean width."""
+        or its tree leaf's cell in `cells`, and its band) and its tight band's mean width."""
         scale, limit = frame
         fits = []
         for j in range(assignment.max() + 1 if len(assignment) else 0):
             inside = assignment == j
+            if cells is not None:
+                fits.append(flat_band(e[inside], cells[j]))
+                continue
             domain = fit_domain(X[inside], self.settings.domain, scale)
             fits.append(fit_band(X[inside], e[inside], margin, domain))
         clusters = [dataclasses.replace(c, domain=within(c.domain, limit)) for c, _ in fits]
@@ -195,12 +206,15 @@ class ErrorLearner:
         e: np.ndarray,
         frame: tuple[Any, Any],
         fixed: int,
-    ) -> tuple[np.ndarray, dict[int, float], int]:
+    ) -> tuple[np.ndarray, dict[int, float], int, list[Box] | None]:
         """The clustering of the finite points: with `fixed` > 0, that many; else the smallest
         number up to `max_clusters` whose every tight band has a mean width within `bound`, and
         if no number does, the one with the least worst width with its clusters that miss the
         bound split in two (`_refine`). Returns the labels, each tried number's worst mean
-        width and the number chosen (0 when there are no points)."""
+        width, the number chosen (0 when there are no points) and, for `domain cell`, each
+        cluster's cell (`_grow`; else None)."""
+        if self.settings.method == "tree":
+            return self._grow(X, e, frame, fixed)
         distinct = len(np.unique(features, axis=0)) if len(e) else 0
         wanted = [fixed] if fixed else range(1, self.settings.max_clusters + 1)
         tried: dict[int, float] = {}
@@ -218,7 +232,90 @@ class ErrorLearner:
             assignment, widths = self._refine(features, X, e, assignment, frame)
             chosen = len(widths)
             tried[chosen] = max(widths)
-        return assignment, tried, chosen
+        return assignment, tried, chosen, None
+
+    def _grow(
+        self, X: np.ndarray, e: np.ndarray, frame: tuple[Any, Any], fixed: int
+    ) -> tuple[np.ndarray, dict[int, float], int, list[Box] | None]:
+        """`method tree`: the leaves of a tree over the E inputs, grown from one leaf by the
+        split that narrows the bands most (their total width over the points, the LP's
+        objective), among the leaves whose band misses `bound`, up to `max_clusters` leaves
+        (`fixed` > 0: exactly that many, bound aside). Leaves are disjoint boxes, so the
+        domains fitted inside them never overlap: a state where the detector is exact is never
+        covered by a cluster of states where it is not, and Eq. 3's union never widens E.
+        With `domain cell` each leaf's domain is its whole cell within the box of the data
+        (`frame`), so the leaves tile that box; else its points' box or hull. Returns what
+        `_choose` does."""
+        if not len(e):
+            return np.zeros(0, dtype=int), {}, 0, None
+        limit, bound = (fixed, 0.0) if fixed else (self.settings.max_clusters, self.settings.bound)
+        assignment = np.zeros(len(e), dtype=int)
+        widths = self._local(assignment, X, e, frame)[1]
+        tried = {1: widths[0]}
+        space = frame[1] if frame[1] is not None else bounding_box(X)
+        cells = [(np.array(space.low), np.array(space.high))]
+        splits: dict[int, tuple[float, int, float, np.ndarray, tuple[float, float]] | None] = {}
+        while len(widths) < limit:
+            for j in range(len(widths)):
+                if j not in splits:
+                    splits[j] = self._split(X, e, np.flatnonzero(assignment == j), frame)
+            gains = {
+                j: split[0]
+                for j, split in splits.items()
+                if split is not None and widths[j] > bound and split[0] > 0
+            }
+            if not gains:
+                break
+            j = max(gains, key=lambda i: (gains[i], -i))
+            _, column, cut, upper, (width_low, width_up) = splits.pop(j)
+            assignment[upper] = len(widths)
+            widths[j], widths = width_low, [*widths, width_up]
+            tried[len(widths)] = max(widths)
+            low, high = cells[j]
+            cells[j] = (low, np.where(np.arange(len(high)) == column, cut, high))
+            cells.append((np.where(np.arange(len(low)) == column, cut, low), high))
+        if self.settings.domain != "cell":
+            return assignment, tried, len(widths), None
+        return assignment, tried, len(widths), [Box(tuple(lo), tuple(hi)) for lo, hi in cells]
+
+    def _split(
+        self, X: np.ndarray, e: np.ndarray, members: np.ndarray, frame: tuple[Any, Any]
+    ) -> tuple[float, int, float, np.ndarray, tuple[float, float]] | None:
+        """The best cut of one leaf (rows `members`) at one input's threshold: for each input,
+        the least-squares cut of a regression stump of e, scored by how much it narrows the
+        total band width. Returns (that gain, the input, the threshold, the rows above it, the
+        two mean widths), or None when no input separates two distinct values."""
+        from sklearn.tree import DecisionTreeRegressor
+
+        scale = frame[0]
+        total = self._width(X[members], e[members], scale) * len(members)
+        best = None
+        for column in range(X.shape[1]):
+            values = X[members, column]
+            if self.settings.domain == "cell":
+                found = _flat_cut(values, e[members])
+                if found is not None and (best is None or total - found[0] > best[0]):
+                    cut, above = found[1], values > found[1]
+                    parts = (float(np.ptp(e[members[~above]])), float(np.ptp(e[members[above]])))
+                    best = (float(total - found[0]), column, cut, members[above], parts)
+                continue
+            stump = DecisionTreeRegressor(max_depth=1, random_state=self.settings.seed)
+            tree = stump.fit(values[:, None], e[members]).tree_
+            if tree.node_count < 3:
+                continue
+            above = values > tree.threshold[0]
+            parts = [self._width(X[members[m]], e[members[m]], scale) for m in (~above, above)]
+            gain = total - parts[0] * (~above).sum() - parts[1] * above.sum()
+            if best is None or gain > best[0]:
+                cut = float(tree.threshold[0])
+                best = (float(gain), column, cut, members[above], (parts[0], parts[1]))
+        return best
+
+    def _width(self, X: np.ndarray, e: np.ndarray, scale: np.ndarray) -> float:
+        """The mean width of the tight band of the points over their domain."""
+        if self.settings.domain == "cell":
+            return float(np.ptp(e))
+        return fit_band(X, e, 0.0, fit_domain(X, self.settings.domain, scale))[1]
 
     def _refine(
         self,
@@ -359,6 +456,24 @@ def _fit_json(fit: OutputFit) -> dict[str, Any]:
             for k, (score, inside, total) in fit.scores.items()
         }
     return record
+
+
+def _flat_cut(values: np.ndarray, e: np.ndarray) -> tuple[float, float] | None:
+    """The threshold of `values` that splits the points into the two sets of least total
+    flat-band width (count times the range of e, summed) and that total; None when all values
+    are equal. Exact: every cut between two distinct sorted values is scored."""
+    order = np.argsort(values, kind="stable")
+    v, err = values[order], e[order]
+    n = len(v)
+    ranges_below = np.maximum.accumulate(err) - np.minimum.accumulate(err)
+    ranges_above = (np.maximum.accumulate(err[::-1]) - np.minimum.accumulate(err[::-1]))[::-1]
+    sizes = np.arange(1, n)
+    totals = sizes * ranges_below[:-1] + (n - sizes) * ranges_above[1:]
+    totals = np.where(v[1:] > v[:-1], totals, np.inf)
+    if not np.isfinite(totals).any():
+        return None
+    i = int(np.argmin(totals))
+    return float(totals[i]), float((v[i] + v[i + 1]) / 2)
 
 
 def _least_score(scores: Mapping[int, tuple[float, int, int]]) -> int:
