@@ -389,7 +389,8 @@ class LearnSettings:
     own points) of at most `bound` (SI, the output's unit). `domain` is the kind of each
     cluster's domain D_j: the paper's smallest axis-aligned `box`, a box in the cluster's
     principal axes (`oblique`), its convex `hull` (see runtime/learning/bands.py), or (with
-    `tree`) its leaf's whole `cell` within the box of the data, with a constant band. Points
+    `tree`) its leaf's whole `cell` within the box of the data, with a constant band; `auto`
+    (the default) is `cell` for `tree` and `hull` for the others. Points
     where nothing was detected (+inf) form miss regions: single-linkage groups whose
     members lie within `miss_gap` (standardised X_M units) of one another. Boxes and bands are
     widened by `margin` times their leave-one-out margins (0: the paper's smallest box and
@@ -402,7 +403,7 @@ class LearnSettings:
     """
 
     method: str = field(default="tree", metadata={"choices": ("kmeans", "gmm", "tree")})
-    domain: str = field(default="cell", metadata={"choices": DOMAINS})
+    domain: str = field(default="auto", metadata={"choices": ("auto", *DOMAINS)})
     clusters: int = field(default=0, metadata={"min": 0, "max": 50})
     max_clusters: int = field(default=20, metadata={"min": 1, "max": 50})
     bound: float = field(default=0.5, metadata={"min": 0.0})
@@ -413,6 +414,10 @@ class LearnSettings:
     choose: str = field(default="width", metadata={"choices": ("width", "score")})
     coverage: float = field(default=0.9, metadata={"min": 0.5, "max": 0.999})
     seed: int = field(default=0, metadata=SEED)
+
+    def __post_init__(self) -> None:
+        if self.domain == "auto":
+            object.__setattr__(self, "domain", "cell" if self.method == "tree" else "hull")
 
     def conflict(self) -> str | None:
         """Why these settings cannot be used together (None: they can): what no field's own

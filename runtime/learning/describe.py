@@ -11,11 +11,13 @@ def _number(value: float) -> str:
 
 
 def _formula(coef: tuple[float, ...], bias: float, inputs: tuple[str, ...]) -> str:
-    """a . x + b as text: `0.013 + 0.05 d - 1.2 theta` (zero terms left out)."""
+    """a . x + b as text: `0.013 + 0.05 d - 1.2 theta` (zero terms left out; a feature that is
+    not a name in parentheses: `0.05 (d + 6 * sin(theta))`)."""
     text = _number(bias)
     for c, name in zip(coef, inputs, strict=True):
         if c != 0:
-            text += f" {'-' if c < 0 else '+'} {_number(abs(c))} {name}"
+            term = name if name.isidentifier() else f"({name})"
+            text += f" {'-' if c < 0 else '+'} {_number(abs(c))} {term}"
     return text
 
 

@@ -250,7 +250,7 @@ class ErrorLearner:
             return np.zeros(0, dtype=int), {}, 0, None
         limit, bound = (fixed, 0.0) if fixed else (self.settings.max_clusters, self.settings.bound)
         assignment = np.zeros(len(e), dtype=int)
-        widths = self._local(assignment, X, e, frame)[1]
+        widths = [self._width(X, e, frame[0])]
         tried = {1: widths[0]}
         space = frame[1] if frame[1] is not None else bounding_box(X)
         cells = [(np.array(space.low), np.array(space.high))]
@@ -269,7 +269,8 @@ class ErrorLearner:
             j = max(gains, key=lambda i: (gains[i], -i))
             _, column, cut, upper, (width_low, width_up) = splits.pop(j)
             assignment[upper] = len(widths)
-            widths[j], widths = width_low, [*widths, width_up]
+            widths = [*widths, width_up]
+            widths[j] = width_low
             tried[len(widths)] = max(widths)
             low, high = cells[j]
             cells[j] = (low, np.where(np.arange(len(high)) == column, cut, high))
@@ -352,7 +353,8 @@ class ErrorLearner:
                 settled.add(j)
                 continue
             assignment[members[halves == 1]] = len(widths)
-            widths[j], widths = parts[0], [*widths, parts[1]]
+            widths = [*widths, parts[1]]
+            widths[j] = parts[0]
         return assignment, widths
 
     def _cluster(self, features: np.ndarray, k: int) -> np.ndarray:

@@ -72,7 +72,7 @@ def test_lane_surrogate(lane):
     value = rx.evaluate(theta.rhs, {"v": 5.0, "steer": 0.1})
     assert value == pytest.approx(5.0 / 2.5 * math.tan(0.1))
     d_hat = next(r for r in s.perceive if r.output == "d_hat")
-    assert d_hat.error_inputs == ("d", "theta") and d_hat.truth == "d"
+    assert d_hat.error_inputs == ("d + 6 * sin(theta)", "theta") and d_hat.truth == "d"
     theta_hat = next(r for r in s.perceive if r.output == "theta_hat")
     assert theta_hat.error_inputs is None
     assert [spec.name for spec in s.specs] == ["bounded", "settles"]
@@ -80,7 +80,7 @@ def test_lane_surrogate(lane):
     assert lane.signal_units == {"d": "m", "theta": "rad"}
     assert lane.falsify.budget == 200 and lane.falsify.sampler == "bayesian"
     assert lane.synthesize.restarts == 8
-    assert (lane.learn.method, lane.learn.clusters, lane.learn.bound) == ("gmm", 0, 0.5)
+    assert (lane.learn.method, lane.learn.domain, lane.learn.bound) == ("tree", "cell", 0.5)
 
 
 def test_braking_scenario(braking):
@@ -144,7 +144,7 @@ def test_load_raises_every_error_with_positions(tmp_path):
     (tmp_path / "scenarios" / "lane.scn").write_text(text)
     with pytest.raises(CegisError) as error:
         load(tmp_path / "scenarios" / "lane.scn")
-    assert [(d.code, d.line) for d in error.value.diagnostics] == [("E301", 11), ("E222", 43)]
+    assert [(d.code, d.line) for d in error.value.diagnostics] == [("E301", 11), ("E222", 44)]
 
 
 def test_load_of_a_missing_file_is_a_cegis_error(tmp_path):
@@ -220,9 +220,15 @@ def test_braking_confused_is_braking_with_the_400_frame_detector_and_lints_clean
         ("cone_detector_400", "d_hat"),
         ("speedometer", "v_hat"),
     ]
-    # Everything else, the law and the falsify, synthesize, learn and certify settings included,
-    # is braking.scn's: the two case studies differ in the detector only.
+    # Everything else, the law and the falsify, synthesize and certify settings included, is
+    # braking.scn's: the two case studies differ in the detector, and in the learner, which the
+    # confused study keeps as its recorded runs had it (braking.scn moved on in run 6).
+    assert confused.learn == dataclasses.replace(braking.learn, method="gmm", domain="hull")
     same = dataclasses.replace(
-        confused, name=braking.name, source=braking.source, perception=braking.perception
+        confused,
+        name=braking.name,
+        source=braking.source,
+        perception=braking.perception,
+        learn=braking.learn,
     )
     assert same == braking

@@ -235,6 +235,7 @@ def test_a_learn_setting_takes_its_declared_limit_and_refuses_beyond_it(name, si
         ("learn domain oblique, margin 0.2", "widens box domains only"),
         ("learn choose score", "it needs clusters 0 and folds 2-20"),
         ("learn choose score, folds 5, clusters 3", "not clusters 3 and folds 5"),
+        ("learn method gmm, domain cell", "it needs method tree, not method gmm"),
     ],
 )
 def test_learn_settings_that_cannot_go_together_are_a_lint_error_at_the_learn_line(line, says):

@@ -1,5 +1,6 @@
-"""Traces built by hand for the learner's tests: one sample per point, on lane.scn's surrogate
-(states d, theta, v; d_hat = d + E(d, theta)) or braking.scn's (d, v; d_hat = d + E(d))."""
+"""Traces built by hand for the learner's tests: one sample per point, on lane_dtheta.scn's
+surrogate (lane.scn before run 6: states d, theta, v; d_hat = d + E(d, theta)) or braking.scn's
+(d, v; d_hat = d + E(d))."""
 
 from pathlib import Path
 
@@ -9,7 +10,7 @@ from cegis.lang import load
 from cegis.runtime.trace import PerceptionTrace, Trace
 
 ROOT = Path(__file__).resolve().parents[2]
-LANE = load(ROOT / "scenarios" / "lane.scn")
+LANE = load(Path(__file__).with_name("lane_dtheta.scn"))
 BRAKING = load(ROOT / "scenarios" / "braking.scn")
 
 

@@ -95,7 +95,7 @@ def _two_regions(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarr
 
 def test_two_regions_with_known_bands_are_learned():
     X, e, width = _two_regions(500, np.random.default_rng(0))
-    learner = ErrorLearner(bound=1.2, region="all", seed=0, domain="box", margin=2.0)
+    learner = ErrorLearner(method="gmm", bound=1.2, region="all", seed=0, domain="box", margin=2.0)
     model = learner.fit(LANE, point_traces(X, e))
     output = model.outputs["d_hat"]
     assert learner.fits_["d_hat"].clusters == 2 and learner.fits_["d_hat"].bound_met
@@ -120,7 +120,7 @@ def test_fit_model_reads_the_scenarios_learn_settings_and_records_provenance():
     model = fit_model(LANE, point_traces(X, e), LearnSettings(region="all", seed=4), ["runs/a"])
     p = model.provenance
     assert p["scenario"]["name"] == "lane_keeping" and len(p["scenario"]["sha256"]) == 64
-    assert p["runs"] == ["runs/a"] and p["seed"] == 4 and p["learner"]["method"] == "gmm"
+    assert p["runs"] == ["runs/a"] and p["seed"] == 4 and p["learner"]["method"] == "tree"
     assert p["units"]["d"] == "m" and p["data"]["points"] == {"d_hat": 200}
     assert ErrorModel.from_json(model.to_json()) == model  # the JSON keeps every value
     same = fit_model(LANE, point_traces(X, e), LearnSettings(region="all", seed=4), ["runs/a"])
@@ -174,10 +174,12 @@ def test_clusters_that_miss_the_bound_are_split_until_they_meet_it(domain):
         -0.02, 0.02, 600
     )
     traces = point_traces(np.column_stack([d, theta]), e, per_trace=20)
-    one = ErrorLearner(clusters=1, region="all", margin=0, domain=domain)
+    one = ErrorLearner(method="gmm", clusters=1, region="all", margin=0, domain=domain)
     one.fit(LANE, traces)
     assert one.fits_["d_hat"].worst_mean_width > 1.7
-    learner = ErrorLearner(bound=0.1, max_clusters=12, region="all", margin=0, domain=domain)
+    learner = ErrorLearner(
+        method="gmm", bound=0.1, max_clusters=12, region="all", margin=0, domain=domain
+    )
     model = learner.fit(LANE, traces)
     fit = learner.fits_["d_hat"]
     assert fit.bound_met and fit.clusters <= 12 and fit.worst_mean_width <= 0.1

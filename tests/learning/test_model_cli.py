@@ -31,7 +31,11 @@ def test_fit_show_and_plot_a_run(run_dir, tmp_path, capsys):
     model = tmp_path / "model.json"
     assert main(["model", "fit", str(run_dir), "--out", str(model)]) == 0
     out = capsys.readouterr().out
-    assert "d_hat = nominal + E(d, theta)" in out and "cluster 1" in out and "error from" in out
+    assert (
+        "d_hat = nominal + E(d + 6 * sin(theta), theta)" in out
+        and "cluster 1" in out
+        and "error from" in out
+    )
     record = json.loads(model.read_text())
     assert record["format"] == "cegis-error-model" and record["runs"] == [str(run_dir)]
     assert record["data"] == {
@@ -163,6 +167,6 @@ def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
         main(["model", "show", str(only), "--against", str(run), "--include-safe", "--json"]) == 0
     )
     coverage = json.loads(capsys.readouterr().out)["coverage"]["d_hat"]
-    # The counterexamples' points lie inside by construction; of the safe traces' all but three
-    # (the hull domains of lane.scn's learn line hold fewer fresh states than boxes: one left out).
-    assert coverage == {"inside": 6 * 21 - 3, "total": 6 * 21, "run": str(run)}
+    # The counterexamples' points lie inside by construction, and so do the safe traces' here:
+    # lane.scn's tree cells tile the box of the data (the hulls it had before run 6 left 3 out).
+    assert coverage == {"inside": 6 * 21, "total": 6 * 21, "run": str(run)}

@@ -151,7 +151,11 @@ def test_completion_on_a_settings_line_offers_its_keys_and_choices():
     assert {"method", "clusters", "max_clusters", "bound", "seed"} <= keys and "param" not in keys
     later = labels(features.completion(ANALYSIS, "learn method gmm, cl", (), NAMES))
     assert "clusters" in later and "method" not in later
-    assert labels(features.completion(ANALYSIS, "learn method ", (), NAMES)) == {"kmeans", "gmm"}
+    assert labels(features.completion(ANALYSIS, "learn method ", (), NAMES)) == {
+        "kmeans",
+        "gmm",
+        "tree",
+    }
     assert labels(features.completion(ANALYSIS, "learn bound ", (), NAMES)) == set()
     assert "budget" in labels(features.completion(ANALYSIS, "falsify ", (), NAMES))
 
