@@ -5,11 +5,11 @@
 TRAIN_RUN and TEST_RUN are `cegis falsify` run folders of one scenario and controller (e.g.
 lane's first controller, `--controller p1=-0.5,p2=-0.8`, on two seeds). For each way of
 choosing the number of clusters (`learn choose width`, the bound; `score`, the least
-cross-validated interval score) and each domain kind, the model of TRAIN_RUN's first --traces
-counterexample traces (the scenario's other `learn` settings) is checked against every
-counterexample trace of TEST_RUN in the learner's region: the share of those perception samples
-inside the model (the paper's Eq. 3), with the clusters, the worst cluster mean width and the
-fit's time. The issue's goal for lane: at least 90% with 14 traces.
+cross-validated interval score) and each model class (method and domain kind), the model of
+TRAIN_RUN's first --traces counterexample traces (the scenario's other `learn` settings) is
+checked against every counterexample trace of TEST_RUN in the learner's region: the share of
+those perception samples inside the model (the paper's Eq. 3), with the clusters, the worst
+cluster mean width and the fit's time. The issue's goal for lane: at least 90% with 14 traces.
 """
 
 from __future__ import annotations
@@ -43,12 +43,18 @@ def main() -> int:
         f"{scenario.name}: model of the first {len(train)} counterexample traces of "
         f"{args.train}, checked on the {len(test)} of {args.test}"
     )
-    print("| choose | domain | clusters | worst mean width | held-out coverage | fit |")
-    print("|---|---|---|---|---|---|")
+    print("| choose | method | domain | clusters | worst mean width | held-out coverage | fit |")
+    print("|---|---|---|---|---|---|---|")
+    classes = (("gmm", "box"), ("gmm", "hull"), ("tree", "box"), ("tree", "cell"))
     for choose in ("width", "score"):
-        for domain in ("box", "hull"):
+        for method, domain in classes:
             settings = dataclasses.replace(
-                scenario.learn, choose=choose, domain=domain, margin=0.0, folds=args.folds
+                scenario.learn,
+                choose=choose,
+                method=method,
+                domain=domain,
+                margin=0.0,
+                folds=args.folds,
             )
             learner = ErrorLearner(**dataclasses.asdict(settings))
             start = time.perf_counter()
@@ -58,7 +64,8 @@ def main() -> int:
                 fit = learner.fits_[name]
                 share = inside / total if total else float("nan")
                 print(
-                    f"| {choose} | {domain} | {fit.clusters} | {fit.worst_mean_width:.3g} | "
+                    f"| {choose} | {method} | {domain} | {fit.clusters} | "
+                    f"{fit.worst_mean_width:.3g} | "
                     f"{inside} of {total} ({share:.0%}) | {spent:.1f} s |"
                 )
     return 0

@@ -1,7 +1,7 @@
 """Benchmark of surrogate learning: fitting the error model to counterexample traces.
 
-    python bench/learn.py [RUN_DIR ...] [--traces 40] [--repeat 5] [--method gmm|kmeans]
-        [--domain box|oblique|hull]
+    python bench/learn.py [RUN_DIR ...] [--traces 40] [--repeat 5] [--method tree|gmm|kmeans]
+        [--domain cell|box|oblique|hull]
 
 RUN_DIRs are run folders of `cegis falsify` of one scenario (their counterexamples are pooled in
 order), e.g. the paper's first braking controller (--controller p1=25,p2=7.02 --sampler random
@@ -31,8 +31,8 @@ def main() -> int:
     parser.add_argument("runs", nargs="*", help="run folders of one scenario (default: make one)")
     parser.add_argument("--traces", type=int, default=40)
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--method", choices=("gmm", "kmeans"))
-    parser.add_argument("--domain", choices=("box", "oblique", "hull"))
+    parser.add_argument("--method", choices=("tree", "gmm", "kmeans"))
+    parser.add_argument("--domain", choices=("cell", "box", "oblique", "hull"))
     args = parser.parse_args()
 
     from cegis.lang import load
@@ -49,8 +49,8 @@ def main() -> int:
     if len(traces) < args.traces:
         print(f"note: {folder} hold only {len(traces)} counterexample traces", file=sys.stderr)
     settings = scenario.learn
-    if args.method:
-        settings = dataclasses.replace(settings, method=args.method)
+    if args.method:  # with the method's own domain unless --domain says otherwise
+        settings = dataclasses.replace(settings, method=args.method, domain="auto")
     if args.domain:
         settings = dataclasses.replace(settings, domain=args.domain)
     data = point_sets(scenario, traces, settings.region)
