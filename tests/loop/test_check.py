@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[2]
 WALL_CLOCK = {"time_s", "elapsed_s", "times", "synthesis_s", "falsification_s", "learning_s"}
 
 
-def small_lane(folder: Path, perceive: str = "d + E(d, theta)", spec: str | None = None) -> Path:
+def small_lane(folder: Path, perceive: str | None = None, spec: str | None = None) -> Path:
     """scenarios/lane.scn with a 64x48 camera, a 12-sample random campaign, a light synthesis
     budget and a 6-world certificate; `perceive` replaces d_hat's relation, `spec` adds a
     phi_M-only spec."""
@@ -50,7 +50,8 @@ def small_lane(folder: Path, perceive: str = "d + E(d, theta)", spec: str | None
         "perception lane_camera -> d_hat ",
         "perception lane_camera -> d_hat with width 64, with height 48 ",
     )
-    text = text.replace("d_hat     = d + E(d, theta)", f"d_hat     = {perceive}")
+    if perceive is not None:
+        text = re.sub(r"^    d_hat     = .*$", f"    d_hat     = {perceive}", text, flags=re.M)
     text = re.sub(r"^falsify .*$", "falsify sampler random, budget 12, seed 0", text, flags=re.M)
     text = re.sub(
         r"^synthesize .*$",
@@ -75,7 +76,13 @@ def strip_wall_clock(record):
 
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory) -> Path:
-    return small_lane(tmp_path_factory.mktemp("scenario"))
+    """The reference run's world: it keeps the model class its figures were recorded with
+    (E(d, theta), gmm clusters with hull domains, lane.scn's before run 6), whose second
+    controller the light synthesis budget still finds."""
+    path = small_lane(tmp_path_factory.mktemp("scenario"), perceive="d + E(d, theta)")
+    learn = "learn method gmm, domain hull, max_clusters 20, bound 0.5, margin 0, region safe"
+    path.write_text(re.sub(r"^learn .*$", learn + ", seed 0", path.read_text(), flags=re.M))
+    return path
 
 
 def run_argv(scenario: Path, out: Path) -> list[str]:
