@@ -257,13 +257,9 @@ class ErrorLearner:
         splits: dict[int, tuple[float, int, float, np.ndarray, tuple[float, float]] | None] = {}
         while len(widths) < limit:
             for j in range(len(widths)):
-                if j not in splits:
+                if j not in splits and widths[j] > bound:
                     splits[j] = self._split(X, e, np.flatnonzero(assignment == j), frame)
-            gains = {
-                j: split[0]
-                for j, split in splits.items()
-                if split is not None and widths[j] > bound and split[0] > 0
-            }
+            gains = {j: split[0] for j, split in splits.items() if split and split[0] > 0}
             if not gains:
                 break
             j = max(gains, key=lambda i: (gains[i], -i))
