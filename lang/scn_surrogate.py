@@ -240,17 +240,17 @@ class SurrogateChecks(CheckerBase):
                 continue
             binding, want, symbol = self.outputs[name]
             self.ctx.refer(item.target.span, symbol)
-            nominal, inputs = item.value, None
+            nominal, inputs, units = item.value, None, ()
             if (
                 isinstance(nominal, ast.BinOp)
                 and nominal.op == "+"
                 and isinstance(nominal.right, ast.CallExpr)
                 and nominal.right.fn.name == "E"
             ):
-                inputs = self._error_features(nominal.right, scope)
+                inputs, units = self._error_features(nominal.right, scope)
                 nominal = nominal.left
             expr, _ = self._compile(scope, nominal, want, name)
-            out[name] = sc.PerceptionRelation(name, expr, inputs)
+            out[name] = sc.PerceptionRelation(name, expr, inputs, units)
         for name in self.outputs:
             if name not in out and not misspelt:
                 self.ctx.error(
@@ -261,13 +261,15 @@ class SurrogateChecks(CheckerBase):
                 )
         return tuple(out[n] for n in self.outputs if n in out)
 
-    def _error_features(self, call: ast.CallExpr, scope: Scope) -> tuple[rx.Expr, ...]:
+    def _error_features(
+        self, call: ast.CallExpr, scope: Scope
+    ) -> tuple[tuple[rx.Expr, ...], tuple[str, ...]]:
         """E's arguments, the features the error is learned over: expressions of the surrogate
-        states (any unit each; a plain state is the paper's form)."""
-        features = []
+        states (any unit each; a plain state is the paper's form), and their units."""
+        features, units = [], []
         for arg in call.args:
             reported = len(self.ctx.diagnostics)
-            expr, _ = self._compile(scope, arg, None, "an input of E(...)")
+            expr, t = self._compile(scope, arg, None, "an input of E(...)")
             if len(self.ctx.diagnostics) > reported:
                 continue
             if not rx.free_names(expr) - set(rx.CONSTANTS):
@@ -280,8 +282,9 @@ class SurrogateChecks(CheckerBase):
                 )
                 continue
             features.append(expr)
+            units.append(t.show() if t.kind == "dim" else "")
         if not call.args:
             self.ctx.error(
                 call.span, "E206", "E(...) takes the surrogate states the error depends on"
             )
-        return tuple(features)
+        return tuple(features), tuple(units)

@@ -264,7 +264,8 @@ class Dynamics:
 @dataclass(frozen=True)
 class PerceptionRelation:
     """y in {nominal(x_M)} + E(f(x_M)): h_M for one output; E is learned over the `features`
-    f, the arguments of its `E(...)` term (expressions of the surrogate state, SI).
+    f, the arguments of its `E(...)` term (expressions of the surrogate state, SI), each in its
+    unit (`feature_units`, as the states' units: "m", "rad"; "" for a plain number).
 
     `features` is None when the output is exact (no E term).
     """
@@ -272,6 +273,7 @@ class PerceptionRelation:
     output: str
     nominal: Expr
     features: tuple[Expr, ...] | None = None
+    feature_units: tuple[str, ...] = ()
 
     @property
     def error_inputs(self) -> tuple[str, ...] | None:

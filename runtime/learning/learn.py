@@ -406,6 +406,7 @@ class ErrorLearner:
         source = Path(scenario.source).resolve()
         units = dict(scenario.surrogate.units)
         for relation in modelled(scenario):
+            units.update(zip(relation.error_inputs or (), relation.feature_units, strict=False))
             truth = relation.truth
             units[relation.output] = scenario.surrogate.units.get(truth, "") if truth else ""
         return {

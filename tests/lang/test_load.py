@@ -207,6 +207,7 @@ def test_e_takes_features_of_the_surrogate_state_in_si(tmp_path):
     path.write_text(text)
     relation = load(path).surrogate.perceive[0]
     assert relation.error_inputs == ("d + 6 * sin(theta)", "theta")
+    assert relation.feature_units == ("m", "rad")  # a feature's unit, as lint infers it
     states = {"d": np.array([0.5]), "theta": np.array([0.1]), "v": np.array([5.0])}
     expected = np.array([[0.5 + 6 * np.sin(0.1), 0.1]])
     assert relation.feature_values(states) == pytest.approx(expected)

@@ -1,6 +1,7 @@
 """`cegis model fit|show|plot` on run folders: a hand-made one, and a real short campaign."""
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -49,6 +50,7 @@ def test_fit_show_and_plot_a_run(run_dir, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "d_hat: 240 of 240 samples inside h_M (100.0%)" in out
     assert "theta in [" in out and " rad" in out  # domain boxes in the states' units
+    assert re.search(r"d \+ 6 \* sin\(theta\) in \[\S+, \S+\] m,", out)  # and the features'
 
     assert main(["model", "show", str(model), "--json", "--against", str(run_dir)]) == 0
     shown = json.loads(capsys.readouterr().out)
