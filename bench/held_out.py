@@ -9,7 +9,9 @@ cross-validated interval score) and each model class (method and domain kind), t
 TRAIN_RUN's first --traces counterexample traces (the scenario's other `learn` settings) is
 checked against every counterexample trace of TEST_RUN in the learner's region: the share of
 those perception samples inside the model (the paper's Eq. 3), with the clusters, the worst
-cluster mean width and the fit's time. The issue's goal for lane: at least 90% with 14 traces.
+cluster mean width, how many of the misses lie outside the box of the training states (where
+Eq. 3 keeps E = {0}; the others fall inside it, outside their cluster's band) and the fit's
+time. The issue's goal for lane: at least 90% with 14 traces.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import dataclasses
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 
 def main() -> int:
@@ -30,7 +34,7 @@ def main() -> int:
     args = parser.parse_args()
 
     from cegis.lang import load
-    from cegis.runtime.learning.coverage import coverage
+    from cegis.runtime.learning.data import point_sets
     from cegis.runtime.learning.learn import ErrorLearner
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
@@ -43,8 +47,11 @@ def main() -> int:
         f"{scenario.name}: model of the first {len(train)} counterexample traces of "
         f"{args.train}, checked on the {len(test)} of {args.test}"
     )
-    print("| choose | method | domain | clusters | worst mean width | held-out coverage | fit |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| choose | method | domain | clusters | worst mean width | held-out coverage | "
+        "misses outside the training box | fit |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     classes = (("gmm", "box"), ("gmm", "hull"), ("tree", "box"), ("tree", "cell"))
     for choose in ("width", "score"):
         for method, domain in classes:
@@ -60,13 +67,20 @@ def main() -> int:
             start = time.perf_counter()
             model = learner.fit(scenario, train)
             spent = time.perf_counter() - start
-            for name, (inside, total) in coverage(model, scenario, test, settings.region).items():
+            seen = point_sets(scenario, train, settings.region)
+            for name, points in point_sets(scenario, test, settings.region).items():
                 fit = learner.fits_[name]
-                share = inside / total if total else float("nan")
+                inside = model.outputs[name].contains(points.X, points.e)
+                low, high = seen[name].X.min(0), seen[name].X.max(0)
+                states = points.X
+                boxed = np.all((states >= low) & (states <= high), -1)
+                total = len(points)
+                share = inside.sum() / total if total else float("nan")
                 print(
                     f"| {choose} | {method} | {domain} | {fit.clusters} | "
                     f"{fit.worst_mean_width:.3g} | "
-                    f"{inside} of {total} ({share:.0%}) | {spent:.1f} s |"
+                    f"{inside.sum()} of {total} ({share:.0%}) | "
+                    f"{(~inside & ~boxed).sum()} of {(~inside).sum()} | {spent:.1f} s |"
                 )
     return 0
 
