@@ -52,6 +52,9 @@ def main() -> int:
         "misses outside the training box | fit |"
     )
     print("|---|---|---|---|---|---|---|---|")
+    seen = point_sets(scenario, train, scenario.learn.region)
+    checked = point_sets(scenario, test, scenario.learn.region)
+    boxed = {name: _within(points.X, seen[name].X) for name, points in checked.items()}
     classes = (("gmm", "box"), ("gmm", "hull"), ("tree", "box"), ("tree", "cell"))
     for choose in ("width", "score"):
         for method, domain in classes:
@@ -67,22 +70,24 @@ def main() -> int:
             start = time.perf_counter()
             model = learner.fit(scenario, train)
             spent = time.perf_counter() - start
-            seen = point_sets(scenario, train, settings.region)
-            for name, points in point_sets(scenario, test, settings.region).items():
+            for name, points in checked.items():
                 fit = learner.fits_[name]
                 inside = model.outputs[name].contains(points.X, points.e)
-                low, high = seen[name].X.min(0), seen[name].X.max(0)
-                states = points.X
-                boxed = np.all((states >= low) & (states <= high), -1)
                 total = len(points)
                 share = inside.sum() / total if total else float("nan")
                 print(
                     f"| {choose} | {method} | {domain} | {fit.clusters} | "
                     f"{fit.worst_mean_width:.3g} | "
                     f"{inside.sum()} of {total} ({share:.0%}) | "
-                    f"{(~inside & ~boxed).sum()} of {(~inside).sum()} | {spent:.1f} s |"
+                    f"{(~inside & ~boxed[name]).sum()} of {(~inside).sum()} | {spent:.1f} s |"
                 )
     return 0
+
+
+def _within(states: np.ndarray, seen: np.ndarray) -> np.ndarray:
+    """Whether each state lies in the box of the `seen` states (where Eq. 3 may allow an error)."""
+    low, high = seen.min(0), seen.max(0)
+    return np.all((states >= low) & (states <= high), -1)
 
 
 if __name__ == "__main__":
