@@ -407,7 +407,7 @@ class LearnSettings:
     method: str = field(default="tree", metadata={"choices": ("kmeans", "gmm", "tree")})
     domain: str = field(default="auto", metadata={"choices": ("auto", *DOMAINS)})
     clusters: int = field(default=0, metadata={"min": 0, "max": 50})
-    max_clusters: int = field(default=20, metadata={"min": 1, "max": 50})
+    max_clusters: int = field(default=40, metadata={"min": 1, "max": 50})
     bound: float = field(default=0.5, metadata={"min": 0.0})
     miss_gap: float = field(default=0.5, metadata={"min": 0.0})
     margin: float = field(default=0.0, metadata={"min": 0.0, "max": 100.0})
