@@ -10,8 +10,13 @@ TRAIN_RUN's first --traces counterexample traces (the scenario's other `learn` s
 checked against every counterexample trace of TEST_RUN in the learner's region: the share of
 those perception samples inside the model (the paper's Eq. 3), with the clusters, the worst
 cluster mean width, how many of the misses lie outside the box of the training states (where
-Eq. 3 keeps E = {0}; the others fall inside it, outside their cluster's band) and the fit's
-time. The issue's goal for lane: at least 90% with 14 traces.
+Eq. 3 keeps E = {0}; the others fall inside it, outside their cluster's band), how many misses
+lie within 0.1 (the output's SI unit) of E(x) and the fit's time. The issue's goal for lane: at
+least 90% with 14 traces.
+
+A second table bounds what any model that is local in the E inputs can do with those traces:
+each test sample is given the range of the training errors within a box around its inputs
+(half-sides a share of the training box's), the coverage and mean width of those ranges.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import dataclasses
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -49,9 +55,9 @@ def main() -> int:
     )
     print(
         "| choose | method | domain | clusters | worst mean width | held-out coverage | "
-        "misses outside the training box | fit |"
+        "misses outside the training box | misses within 0.1 (SI) of E(x) | fit |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     seen = point_sets(scenario, train, scenario.learn.region)
     checked = point_sets(scenario, test, scenario.learn.region)
     boxed = {name: _within(points.X, seen[name].X) for name, points in checked.items()}
@@ -79,9 +85,56 @@ def main() -> int:
                     f"| {choose} | {method} | {domain} | {fit.clusters} | "
                     f"{fit.worst_mean_width:.3g} | "
                     f"{inside.sum()} of {total} ({share:.0%}) | "
-                    f"{(~inside & ~boxed[name]).sum()} of {(~inside).sum()} | {spent:.1f} s |"
+                    f"{(~inside & ~boxed[name]).sum()} of {(~inside).sum()} | "
+                    f"{_near_misses(model.outputs[name], points, inside)} | {spent:.1f} s |"
                 )
+    print()
+    _neighbourhoods(seen, checked)
     return 0
+
+
+#: Half-sides of the neighbourhoods, as shares of each side of the training box.
+SHARES = (0.01, 0.025, 0.05, 0.1, 0.2)
+
+
+def _neighbourhoods(seen: dict, checked: dict) -> None:
+    """Print, per output, the coverage and mean width of the training errors' range within a
+    box around each test sample's inputs, at each of SHARES."""
+    print(
+        "| output | neighbourhood (share of the training box) | held-out coverage | "
+        "no training sample near | mean width |"
+    )
+    print("|---|---|---|---|---|")
+    for name, points in checked.items():
+        train = seen[name]
+        keep, test = np.isfinite(train.e), np.isfinite(points.e)
+        X, e = train.X[keep], train.e[keep]
+        Xt, et = points.X[test], points.e[test]
+        if not len(e) or not len(et):
+            continue
+        sides = np.ptp(X, 0)
+        for share in SHARES:
+            near = np.all(np.abs(Xt[:, None] - X[None]) <= share * sides, -1)
+            low = np.where(near, e, np.inf).min(1)
+            high = np.where(near, e, -np.inf).max(1)
+            found = near.any(1)
+            covered = found & (et >= low) & (et <= high)
+            width = (high - low)[found].mean() if found.any() else float("nan")
+            print(
+                f"| {name} | {share:g} | {covered.sum()} of {len(et)} ({covered.mean():.0%}) | "
+                f"{(~found).sum()} | {width:.2f} |"
+            )
+
+
+def _near_misses(model: Any, points: Any, inside: np.ndarray, reach: float = 0.1) -> int:
+    """How many finite samples outside E(x) lie within `reach` of it: what a wider band would
+    hold, as against a reading at another step of the staircase."""
+    from cegis.runtime.learning.coverage import interval_score
+
+    missed = ~inside & np.isfinite(points.e)
+    X, e = points.X[missed], points.e[missed]
+    gap = interval_score(model, X, e, 1.0) - interval_score(model, X, e, 0.0)
+    return int((gap <= reach).sum())
 
 
 def _within(states: np.ndarray, seen: np.ndarray) -> np.ndarray:

@@ -86,7 +86,8 @@ def test_choose_score_picks_the_clusters_by_cross_validation(run_dir, tmp_path, 
     assert record["learner"]["choose"] == "score"
     fit = record["fit"]["d_hat"]
     scores = {int(k): row["score"] for k, row in fit["scores"].items()}
-    assert set(scores) == set(range(1, 21)) and fit["clusters"] == min(scores, key=scores.get)
+    tried = set(range(1, record["learner"]["max_clusters"] + 1))
+    assert set(scores) == tried and fit["clusters"] == min(scores, key=scores.get)
     assert record["held_out"]["d_hat"]["folds"] == 4
 
 
