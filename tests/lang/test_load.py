@@ -223,8 +223,9 @@ def test_braking_confused_is_braking_with_the_400_frame_detector_and_lints_clean
     ]
     # Everything else, the law and the falsify, synthesize and certify settings included, is
     # braking.scn's: the two case studies differ in the detector, and in the learner, which the
-    # confused study keeps as its recorded runs had it (braking.scn moved on in run 6).
-    assert confused.learn == dataclasses.replace(braking.learn, method="gmm", domain="hull")
+    # confused study keeps as its recorded runs had it (braking.scn moved on in runs 6 and 7).
+    recorded = dataclasses.replace(braking.learn, method="gmm", domain="hull", max_clusters=20)
+    assert confused.learn == recorded
     same = dataclasses.replace(
         confused,
         name=braking.name,
