@@ -129,12 +129,10 @@ def _neighbourhoods(seen: dict, checked: dict) -> None:
 def _near_misses(model: Any, points: Any, inside: np.ndarray, reach: float = 0.1) -> int:
     """How many finite samples outside E(x) lie within `reach` of it: what a wider band would
     hold, as against a reading at another step of the staircase."""
-    from cegis.runtime.learning.coverage import interval_score
+    from cegis.runtime.learning.coverage import distance
 
     missed = ~inside & np.isfinite(points.e)
-    X, e = points.X[missed], points.e[missed]
-    gap = interval_score(model, X, e, 1.0) - interval_score(model, X, e, 0.0)
-    return int((gap <= reach).sum())
+    return int((distance(model, points.X[missed], points.e[missed]) <= reach).sum())
 
 
 def _within(states: np.ndarray, seen: np.ndarray) -> np.ndarray:

@@ -98,17 +98,29 @@ def held_out_score(
 def interval_score(model: OutputModel, X: np.ndarray, e: np.ndarray, penalty: float) -> np.ndarray:
     """Per point (X [n, k], finite e [n]): the length of the union E(x) plus `penalty` times
     the distance from e to it (0 inside)."""
-    found = model.intervals(X)
-    active = np.asarray(found.active)
-    low = np.where(active, found.low, np.inf)
-    up = np.where(active, found.up, -np.inf)
+    low, up = _active_intervals(model, X)
     order = np.argsort(low, axis=-1)
     low, up = np.take_along_axis(low, order, -1), np.take_along_axis(up, order, -1)
     reach = np.maximum.accumulate(up, axis=-1)
     before = np.concatenate([np.full((len(X), 1), -np.inf), reach[:, :-1]], axis=-1)
     pieces = np.where(np.isfinite(low), np.maximum(up - np.maximum(low, before), 0.0), 0.0)
-    gap = np.maximum(np.maximum(low - e[:, None], e[:, None] - up), 0.0)
-    return pieces.sum(-1) + penalty * gap.min(-1)
+    return pieces.sum(-1) + penalty * _gap(low, up, e)
+
+
+def distance(model: OutputModel, X: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Per point (X [n, k], finite e [n]): the distance from e to the union E(x) (0 inside)."""
+    return _gap(*_active_intervals(model, X), e)
+
+
+def _active_intervals(model: OutputModel, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """E(x)'s intervals [n, J + 1], the inactive ones as empty [inf, -inf]."""
+    found = model.intervals(X)
+    active = np.asarray(found.active)
+    return np.where(active, found.low, np.inf), np.where(active, found.up, -np.inf)
+
+
+def _gap(low: np.ndarray, up: np.ndarray, e: np.ndarray) -> np.ndarray:
+    return np.maximum(np.maximum(low - e[:, None], e[:, None] - up), 0.0).min(-1)
 
 
 def _inside(model: OutputModel, X: np.ndarray, e: np.ndarray) -> np.ndarray:
