@@ -80,7 +80,7 @@ def test_lane_surrogate(lane):
     assert lane.signal_units == {"d": "m", "theta": "rad"}
     assert lane.falsify.budget == 200 and lane.falsify.sampler == "bayesian"
     assert lane.synthesize.restarts == 8
-    assert (lane.learn.method, lane.learn.domain, lane.learn.bound) == ("tree", "cell", 0.5)
+    assert (lane.learn.method, lane.learn.domain, lane.learn.bound) == ("tree", "cell", 0.15)
 
 
 def test_braking_scenario(braking):
