@@ -8,11 +8,11 @@ import pytest
 from cegis.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = sorted(str(p) for p in [*ROOT.glob("scenarios/*.scn"), *ROOT.glob("specs/*.mtl")])
+SHIPPED = sorted(str(p) for p in [*ROOT.glob("scenarios/**/*.scn"), *ROOT.glob("specs/*.mtl")])
 
 
 def test_shipped_files_are_clean(capsys):
-    assert len(SHIPPED) >= 4
+    assert len(SHIPPED) >= 4 and any("/variants/" in p for p in SHIPPED)
     assert main(["lint", *SHIPPED]) == 0
     assert "error" not in capsys.readouterr().out
 

@@ -92,7 +92,7 @@ def test_manifest_names_existing_grammars_and_configuration():
 
 # What users write: the shipped scenarios and specs and the language reference's examples.
 WRITTEN = {
-    "source.cegis.scn": [*ROOT.glob("scenarios/*.scn"), *ROOT.glob("examples/**/*.scn")],
+    "source.cegis.scn": [*ROOT.glob("scenarios/**/*.scn"), *ROOT.glob("examples/**/*.scn")],
     "source.cegis.mtl": list(ROOT.glob("specs/*.mtl")),
 }
 
