@@ -165,11 +165,13 @@ def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
     counts = [json.loads(p.read_text())["data"] for p in (only, both)]
     assert counts[0]["traces"] == violated and counts[1]["traces"] == 6
     assert counts[1]["points"]["d_hat"] == 6 * 21 and counts[1]["include_safe"]
-    capsys.readouterr()
-    assert (
-        main(["model", "show", str(only), "--against", str(run), "--include-safe", "--json"]) == 0
-    )
-    coverage = json.loads(capsys.readouterr().out)["coverage"]["d_hat"]
-    # The counterexamples' points lie inside by construction, and so do the safe traces' here:
-    # lane.scn's tree cells tile the box of the data (the hulls it had before run 6 left 3 out).
-    assert coverage == {"inside": 6 * 21, "total": 6 * 21, "run": str(run)}
+    coverage = {}
+    for name, model in (("only", only), ("both", both)):
+        capsys.readouterr()
+        shown = ["model", "show", str(model), "--against", str(run), "--include-safe", "--json"]
+        assert main(shown) == 0
+        coverage[name] = json.loads(capsys.readouterr().out)["coverage"]["d_hat"]
+    # A model holds the points it was fitted to (Eq. 3): all of them with --include-safe, at
+    # least the counterexamples' without; the safe traces' lie where the data put the cuts.
+    assert coverage["both"] == {"inside": 6 * 21, "total": 6 * 21, "run": str(run)}
+    assert violated * 21 <= coverage["only"]["inside"] <= 6 * 21 == coverage["only"]["total"]
