@@ -81,7 +81,9 @@ def _inner(
     keeps it); otherwise the p nearest it whose worst case reaches `depth` times the most
     robust worst case the search finds (`robust`), so that a controller that must move lands
     inside the feasible set, not on its edge, where the surrogate's agreement with the
-    simulator is thinnest."""
+    simulator is thinnest. When the robust pass fails, the first pass's controller, if it
+    passed its soundness check, is kept: a failed search for the most robust p is no proof
+    that none is feasible."""
     run = lambda select, margin: _synthesize(  # noqa: E731
         scenario,
         model,
@@ -95,6 +97,11 @@ def _inner(
     if kept.success and all(math.isclose(kept.controller[k], v) for k, v in current.items()):
         return _as_inner(kept, settings, None)
     robust = run("robust", settings.margin)
+    if not robust.success and kept.success:
+        # The first pass's controller passed its soundness check at the declared margin; the
+        # robust pass's failure to verify a better one does not make it unsafe.
+        why = f"{kept.reason}; the robust pass verified none ({robust.reason})"
+        return _as_inner(dataclasses.replace(kept, reason=why), settings, None)
     if not robust.success:
         return _as_inner(robust, settings, robust.robustness)
     inner = run("nearest", max(settings.margin, settings.depth * robust.robustness))

@@ -1,9 +1,12 @@
 """`select inner`: a feasible current controller is kept; one that must move lands inside the
 feasible set, not on its edge; and an infeasible synthesis says why."""
 
+import dataclasses
+
 import pytest
 from synth_helpers import band, toy, with_settings
 
+from cegis.runtime.synthesis import search
 from cegis.runtime.synthesis.result import worst_case_lines
 from cegis.runtime.synthesis.search import synthesize
 
@@ -28,6 +31,28 @@ def test_a_controller_that_must_move_lands_at_depth_times_the_best_worst_case(sc
     assert moved.robustness >= 0.5 * best > moved.objective["declared_margin"]
     edge = synthesize(with_settings(toy(), select="nearest"), None, {"p1": -1.0, "p2": 0.5})
     assert edge.success and edge.robustness < moved.robustness
+
+
+def test_a_failed_robust_pass_keeps_the_first_pass_verified_controller(scenario, monkeypatch):
+    # The robust pass can end on its budget (its soundness check refuting every candidate, run
+    # 8's speed seed 0) while the first pass verified a controller: that one is the answer.
+    passes = []
+    real = search._synthesize
+
+    def robust_fails(scn, model, controller, settings, seed, progress):
+        result = real(scn, model, controller, settings, seed, progress)
+        passes.append(settings.select)
+        if settings.select == "robust":
+            return dataclasses.replace(result, status="failure", reason="the budget ended")
+        return result
+
+    monkeypatch.setattr(search, "_synthesize", robust_fails)
+    moved = synthesize(scenario, None, {"p1": -1.0, "p2": 0.5})
+    assert passes == ["nearest", "robust"]
+    edge = synthesize(with_settings(toy(), select="nearest"), None, {"p1": -1.0, "p2": 0.5})
+    assert moved.success and moved.controller == pytest.approx(edge.controller)
+    assert moved.objective["most_robust"] is None
+    assert "the robust pass verified none (the budget ended)" in moved.reason
 
 
 def test_an_infeasible_synthesis_names_the_spec_time_and_clusters_that_block_it(scenario):
