@@ -383,13 +383,14 @@ class SurrogateDecl:
 @dataclass(frozen=True)
 class Setting:
     """`key value` in a falsify/synthesize/learn statement; value is a number, name, string or
-    bool."""
+    bool, and a number may carry a unit (`bound 15 cm`), which the setting's check converts."""
 
     span: Span
     key: Ident
     value: float | str | bool
     value_span: Span
     is_name: bool = False
+    unit: UnitText | None = None
 
 
 @dataclass(frozen=True)

@@ -342,10 +342,15 @@ class _Builder(Transformer):
             if value.type == "NUMBER":
                 number = float(value)
                 return ast.Setting(self.meta(meta), self.ident(key), number, span)
+            if value.type == "QUANTITY":
+                quantity = self.quantity(meta, [value])
+                return ast.Setting(
+                    self.meta(meta), self.ident(key), quantity.value, span, unit=quantity.unit
+                )
             if value.type == "STRING":
                 return ast.Setting(self.meta(meta), self.ident(key), str(value)[1:-1], span)
             return ast.Setting(self.meta(meta), self.ident(key), str(value), span, is_name=True)
-        return ast.Setting(self.meta(meta), self.ident(key), value[0], value[1])
+        return ast.Setting(self.meta(meta), self.ident(key), *value)
 
     def compound_name(self, meta, children):
         """A registered name with dashes or dots, `cross-entropy`, as written."""
@@ -353,6 +358,10 @@ class _Builder(Transformer):
 
     def negative(self, meta, children):
         return (-float(children[0]), self.meta(meta))
+
+    def negative_quantity(self, meta, children):
+        quantity = self.quantity(meta, children)
+        return (-quantity.value, self.meta(meta), False, quantity.unit)
 
     def true(self, meta, children):
         return (True, self.meta(meta))

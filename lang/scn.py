@@ -15,6 +15,7 @@ from typing import Any
 
 from cegis.diagnostics import Span
 from cegis.lang import ast
+from cegis.lang.exprs import Type
 from cegis.lang.scn_base import ImportLoader, keyword, top
 from cegis.lang.scn_control import ControllerChecks
 from cegis.lang.scn_settings import SETTINGS, settings
@@ -72,8 +73,10 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             self._observe(node)
         surrogate = self._surrogate(first.get(ast.SurrogateDecl))
         phi_s = self._require_all(of(ast.RequireDecl), step, horizon, surrogate is not None)
+        units = {"learn": {"bound": self._learned_unit(surrogate)}}
         falsify, synthesize, learn, certify = (
-            settings(self.ctx, of(ast.SettingsDecl), kind, cls) for kind, cls in SETTINGS.items()
+            settings(self.ctx, of(ast.SettingsDecl), kind, cls, units.get(kind))
+            for kind, cls in SETTINGS.items()
         )
         self._missing(first, bool(of(ast.RequireDecl)))
         self._unused()
@@ -100,6 +103,21 @@ class ScnChecker(WorldChecks, ControllerChecks, SurrogateChecks):
             learn=learn,
             certify=certify,
         )
+
+    def _learned_unit(self, surrogate: sc.Surrogate | None) -> tuple[Type | None, str]:
+        """The unit learn's `bound` is in: that of the outputs with an `E(...)` term, if they
+        share one; None and why not otherwise."""
+        learned = (
+            [r.output for r in surrogate.perceive if r.error_inputs is not None]
+            if surrogate
+            else []
+        )
+        types = {name: self.outputs[name][1] for name in learned if name in self.outputs}
+        shown = ", ".join(f"{name}: {t.show()}" for name, t in types.items())
+        dims = {t.dim for t in types.values()}
+        if not types or len(dims) > 1 or any(t.kind != "dim" for t in types.values()):
+            return None, shown or "no output has an E(...) term"
+        return next(iter(types.values())), f"the unit of {', '.join(types)}"
 
     def _singles(self, tree: ast.ScnFile) -> tuple[dict[type, Any], list[Any]]:
         """The first statement of each kind a scenario has once (E502 for a second one), and

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from cegis.lang import analyze
+from cegis.lang import analyze, load
 from cegis.runtime.builtins import BUILTINS
 from cegis.runtime.falsify.samplers import SAMPLERS, register_sampler
 from cegis.runtime.scenario import (
@@ -68,6 +68,9 @@ CASES = [
     ("certify-confidence-low", BRAKING, "confidence 0.95", "confidence 0.1", "E406", "0.1"),
     ("certify-unknown-key", LANE, "certify n 1000", "certify worlds 1000", "E222", "worlds"),
     ("certify-n-twice", LANE, "certify n 1000", "certify n 1000, n 20", "E202", "n 20"),
+    ("learn-bound-seconds", LANE, "bound 0.15", "bound 0.15 s", "E302", "s"),
+    ("learn-bound-negative", LANE, "bound 0.15", "bound -15 cm", "E406", "-15 cm"),
+    ("synthesize-margin-unit", LANE, "margin 0.01", "margin 1 cm", "E405", "cm"),
 ]  # fmt: skip
 
 
@@ -82,6 +85,19 @@ def test_a_value_a_run_would_refuse_is_a_positioned_lint_error(case):
     line = text.count("\n", 0, offset) + 1
     column = offset - (text.rfind("\n", 0, offset) + 1) + 1
     assert (errors[0].line, errors[0].column) == (line, column), errors[0].format()
+
+
+def test_a_learn_bound_may_be_written_in_the_learned_outputs_unit(tmp_path):
+    shipped = next(x for x in LANE.splitlines() if x.startswith("learn "))
+    path = tmp_path / "s.scn"
+    path.write_text(LANE.replace(shipped, "learn bound 15 cm"))
+    assert load(path).learn.bound == pytest.approx(0.15)
+    # two learned outputs in metres and radians: no one unit, so a plain number in SI
+    both = LANE.replace(shipped, "learn bound 15 cm").replace(
+        "theta_hat = theta", "theta_hat = theta + E(theta)"
+    )
+    (error,) = [d for d in analyze(both, "/w/s.scn").diagnostics if d.is_error]
+    assert error.code == "E405" and "d_hat: m, theta_hat: rad" in error.message
 
 
 def test_a_value_read_from_parameters_is_checked_over_their_whole_range():
