@@ -1,13 +1,16 @@
 """Values and options given on the command line: seeds, `NAME=VALUE` parameter and controller
-values (declared units), where episodes run and at what camera size."""
+values (a plain number in the declared unit, or a number with a unit of the same kind: `25 km/h`,
+`0.3m`), where episodes run and at what camera size."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import re
 from collections.abc import Iterable
 
 from cegis.diagnostics import CegisError
+from cegis.lang.units import DIMENSIONLESS, UnitError, dim_text, parse_unit
 from cegis.runtime.scenario import Scenario, Value
 from cegis.runtime.settings import SEED, problem
 
@@ -62,12 +65,10 @@ def parse_params(scenario: Scenario, items: Iterable[str]) -> dict[str, Value]:
     values: dict[str, Value] = {}
     for name, raw in _items(items, "--param"):
         param = scenario.params[name]
-        if param.categorical and not _is_number(raw):
+        if param.categorical and (raw in param.distribution.values or _NUMBER.match(raw) is None):
             values[name] = raw
-        elif not _is_number(raw):
-            raise CegisError(f"--param: {name}={raw!r} is not a number")
         else:
-            values[name] = param.from_unit(float(raw))
+            values[name] = _si(raw, param.unit, param.scale, f"--param: {name}")
     return values
 
 
@@ -83,11 +84,32 @@ def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, floa
             raise CegisError(
                 f"--controller: controller {template.name} has no parameter {name!r} ({names})"
             )
-        if not _is_number(raw):
-            raise CegisError(f"--controller: {name}={raw!r} is not a number")
         param = known[name]
-        values[name] = param.check(param.from_unit(float(raw)))
+        values[name] = param.check(_si(raw, param.unit, param.scale, f"--controller: {name}"))
     return values
+
+
+#: A finite number, then anything (a unit, read by lang.units).
+_NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)(?![\d.eE])")
+
+
+def _si(raw: str, declared: str, scale: float, where: str) -> float:
+    """`raw` in SI: a plain number is in the `declared` unit (`scale` to SI); a number with a
+    unit must be of the declared unit's kind."""
+    match = _NUMBER.match(raw)
+    if match is None or not math.isfinite(float(match[1])):
+        raise CegisError(f"{where}={raw!r} is not a number")
+    number, written = float(match[1]), raw[match.end() :].strip()
+    if not written:
+        return number * scale
+    try:
+        unit = parse_unit(written)
+    except UnitError as error:
+        raise CegisError(f"{where}={raw!r}: {error}") from None
+    if unit.dim != (parse_unit(declared).dim if declared else DIMENSIONLESS):
+        kind = f"declared in {declared}" if declared else "a plain number"
+        raise CegisError(f"{where}={raw!r} is in {dim_text(unit.dim)}, but it is {kind}")
+    return number * unit.scale
 
 
 def _items(groups: Iterable[str], flag: str) -> list[tuple[str, str]]:
@@ -106,10 +128,3 @@ def _split(item: str, flag: str) -> tuple[str, str]:
     if not sep or not name.strip() or not raw.strip():
         raise CegisError(f"{flag}: {item!r} is not NAME=VALUE")
     return name.strip(), raw.strip()
-
-
-def _is_number(text: str) -> bool:
-    try:
-        return math.isfinite(float(text))
-    except ValueError:
-        return False
