@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -224,6 +225,28 @@ def _outline(domain: Domain) -> np.ndarray:
         return corners[[np.argmin(corners[:, 0]), np.argmax(corners[:, 0])]]
 
 
+def _number_domains(ax: Any, outlines: list[np.ndarray]) -> int:
+    """Each domain's number (from 1, as `cegis model show`) at its centre, the largest domains
+    first, leaving out a number that would cover one already placed (40 leaves crowd the
+    staircase's risers); returns how many are shown."""
+    from matplotlib.patheffects import withStroke
+
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    room = np.array([0.035 * abs(x1 - x0), 0.05 * abs(y1 - y0)])  # a 7-point label, 2 digits
+    areas = [np.ptp(o[:, 0]) * np.ptp(o[:, 1]) for o in outlines]
+    placed: list[np.ndarray] = []
+    for j in sorted(range(len(outlines)), key=lambda j: -areas[j]):
+        centre = outlines[j].mean(0)
+        if any((np.abs(centre - other) < room).all() for other in placed):
+            continue
+        placed.append(centre)
+        ax.text(
+            *centre, str(j + 1), color=_colour(j), fontsize=7, ha="center", va="center",
+            path_effects=[withStroke(linewidth=2.5, foreground="w")],
+        )  # fmt: skip
+    return len(placed)
+
+
 def _heat_maps(
     output: OutputModel, points: PointSet | None, units: dict[str, str], path: Path
 ) -> Path:
@@ -255,11 +278,10 @@ def _heat_maps(
     ):
         image = ax.pcolormesh(A, B, values.reshape(A.shape), cmap="viridis", shading="auto")
         fig.colorbar(image, ax=ax)
-        for j, cluster in enumerate(output.clusters):
-            outline = _outline(cluster.domain)
+        outlines = [_outline(cluster.domain) for cluster in output.clusters]
+        for j, outline in enumerate(outlines):
             ax.add_patch(Polygon(outline, closed=True, fill=False, ec=_colour(j), lw=1.4))
-            top = outline[np.argmax(outline[:, 1])]
-            ax.text(top[0], top[1], str(j + 1), color=_colour(j), fontsize=7, va="bottom")
+        numbered = _number_domains(ax, outlines)
         for region in output.miss_regions:
             (x0, y0), (x1, y1) = region.domain.low[:2], region.domain.high[:2]
             ax.add_patch(
@@ -271,9 +293,10 @@ def _heat_maps(
         ax.set_ylabel(_axis_label(output.inputs[1], units))
         ax.set_title(title, fontsize=9)
     others = ", ".join(f"{n} = {v:.3g}" for n, v in zip(output.inputs[2:], rest, strict=True))
+    shown = "numbered" if numbered == len(outlines) else f"{numbered} numbered, as room allows"
     fig.suptitle(
         f"learned perception error model of {output.output}: 0 where E = {{0}}; outlines: "
-        f"cluster domains (numbered), hatched: inf possible; dots: data"
+        f"cluster domains ({shown}), hatched: inf possible; dots: data"
         + (f"; {others}" if others else ""),
         fontsize=9,
     )
