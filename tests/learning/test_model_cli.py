@@ -4,6 +4,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fake_runs import lane_run
 from learning_helpers import ROOT
@@ -175,3 +176,23 @@ def test_a_real_campaign_replayed_with_include_safe(tmp_path, capsys):
     # least the counterexamples' without; the safe traces' lie where the data put the cuts.
     assert coverage["both"] == {"inside": 6 * 21, "total": 6 * 21, "run": str(run)}
     assert violated * 21 <= coverage["only"]["inside"] <= 6 * 21 == coverage["only"]["total"]
+
+
+def test_domain_numbers_on_a_crowded_plot_never_cover_one_another():
+    from matplotlib.figure import Figure
+
+    from cegis.runtime.learning.plots import _number_domains
+
+    ax = Figure().subplots()
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 1)
+    wide = [np.array([[0, 0], [10, 0], [10, 0.5], [0, 0.5]])]
+    strips = [
+        np.array([[x, 0.6], [x + 0.1, 0.6], [x + 0.1, 1], [x, 1]]) for x in np.arange(0, 1, 0.1)
+    ]
+    shown = _number_domains(ax, wide + strips)
+    centres = np.array([t.get_position() for t in ax.texts])
+    assert shown == len(ax.texts) and 1 < shown < 11 and "1" in {t.get_text() for t in ax.texts}
+    gaps = np.abs(centres[:, None] - centres[None])
+    apart = (gaps[..., 0] >= 0.35) | (gaps[..., 1] >= 0.05)
+    assert apart[~np.eye(shown, dtype=bool)].all()
