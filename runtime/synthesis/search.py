@@ -34,6 +34,10 @@ from cegis.runtime.synthesis.scenarios import Scenarios, random, structured
 #: Progress callback: (phase, done, total, best robustness so far).
 Progress = Callable[[str, int, int, float], None]
 
+#: The scenario counts of a `select inner` record that add up its passes (`kept` is the set of
+#: the chosen pass).
+SPENT = ("attacked", "checked")
+
 #: A scenario is new to a candidate when the attack goes below its set's value by this much.
 NEW = 1e-9
 
@@ -83,29 +87,31 @@ def _inner(
     inside the feasible set, not on its edge, where the surrogate's agreement with the
     simulator is thinnest. When the robust pass fails, the first pass's controller, if it
     passed its soundness check, is kept: a failed search for the most robust p is no proof
-    that none is feasible."""
-    run = lambda select, margin: _synthesize(  # noqa: E731
-        scenario,
-        model,
-        controller,
-        dataclasses.replace(settings, select=select, margin=margin),
-        seed,
-        progress,
-    )
+    that none is feasible. Time, inner iterations and scenario counts are those of every pass."""
+    passes: list[SynthesisResult] = []
+
+    def run(select: str, margin: float) -> SynthesisResult:
+        changed = dataclasses.replace(settings, select=select, margin=margin)
+        passes.append(_synthesize(scenario, model, controller, changed, seed, progress))
+        return passes[-1]
+
+    def chosen(result: SynthesisResult, most_robust: float | None) -> SynthesisResult:
+        return _as_inner(result, settings, most_robust, passes)
+
     kept = run("nearest", settings.margin)
     current = _si(scenario, controller)
     if kept.success and all(math.isclose(kept.controller[k], v) for k, v in current.items()):
-        return _as_inner(kept, settings, None)
+        return chosen(kept, None)
     robust = run("robust", settings.margin)
     if not robust.success and kept.success:
         # The first pass's controller passed its soundness check at the declared margin; the
         # robust pass's failure to verify a better one does not make it unsafe.
         why = f"{kept.reason}; the robust pass verified none ({robust.reason})"
-        return _as_inner(dataclasses.replace(kept, reason=why), settings, None)
+        return chosen(dataclasses.replace(kept, reason=why), None)
     if not robust.success:
-        return _as_inner(robust, settings, robust.robustness)
+        return chosen(robust, robust.robustness)
     inner = run("nearest", max(settings.margin, settings.depth * robust.robustness))
-    return _as_inner(inner if inner.success else robust, settings, robust.robustness)
+    return chosen(inner if inner.success else robust, robust.robustness)
 
 
 def _si(scenario: Scenario, controller: Mapping[str, float]) -> dict[str, float]:
@@ -114,17 +120,29 @@ def _si(scenario: Scenario, controller: Mapping[str, float]) -> dict[str, float]
 
 
 def _as_inner(
-    result: SynthesisResult, settings: SynthesizeSettings, most_robust: float | None
+    result: SynthesisResult,
+    settings: SynthesizeSettings,
+    most_robust: float | None,
+    passes: list[SynthesisResult],
 ) -> SynthesisResult:
-    """The record of a pass of `select inner`, its objective saying how the margin was set."""
+    """The record of the chosen pass of `select inner`, its objective saying how the margin was
+    set, its costs those of all `passes`."""
     objective = {
         **result.objective,
         "select": "inner",
         "depth": settings.depth,
         "declared_margin": settings.margin,
         "most_robust": most_robust,
+        "passes": len(passes),
     }
-    return dataclasses.replace(result, objective=objective)
+    counts = {**result.scenarios, **{k: sum(p.scenarios[k] for p in passes) for k in SPENT}}
+    return dataclasses.replace(
+        result,
+        objective=objective,
+        inner_iterations=sum(p.inner_iterations for p in passes),
+        scenarios=counts,
+        time_s=sum(p.time_s for p in passes),
+    )
 
 
 @contextmanager

@@ -41,18 +41,24 @@ def test_a_failed_robust_pass_keeps_the_first_pass_verified_controller(scenario,
 
     def robust_fails(scn, model, controller, settings, seed, progress):
         result = real(scn, model, controller, settings, seed, progress)
-        passes.append(settings.select)
+        passes.append(result)
         if settings.select == "robust":
             return dataclasses.replace(result, status="failure", reason="the budget ended")
         return result
 
     monkeypatch.setattr(search, "_synthesize", robust_fails)
     moved = synthesize(scenario, None, {"p1": -1.0, "p2": 0.5})
-    assert passes == ["nearest", "robust"]
+    ran = list(passes)
+    assert [p.objective["select"] for p in ran] == ["nearest", "robust"]
     edge = synthesize(with_settings(toy(), select="nearest"), None, {"p1": -1.0, "p2": 0.5})
     assert moved.success and moved.controller == pytest.approx(edge.controller)
     assert moved.objective["most_robust"] is None
     assert "the robust pass verified none (the budget ended)" in moved.reason
+    # the record's costs are those of both passes
+    assert moved.objective["passes"] == 2
+    assert moved.time_s == pytest.approx(sum(p.time_s for p in ran))
+    assert moved.inner_iterations == sum(p.inner_iterations for p in ran)
+    assert moved.scenarios["checked"] == sum(p.scenarios["checked"] for p in ran)
 
 
 def test_an_infeasible_synthesis_names_the_spec_time_and_clusters_that_block_it(scenario):
