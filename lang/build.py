@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import re
 from typing import Any
 
 from lark import Token, Transformer, Tree, v_args
 
 from cegis.diagnostics import Span
 from cegis.lang import ast
-
-_NUMBER = re.compile(r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+from cegis.lang.units import NUMBER
 
 
 def build(tree: Tree, text: str, file: str, language: str) -> Any:
@@ -77,7 +75,7 @@ class _Builder(Transformer):
     def quantity(self, meta, children):
         token: Token = children[0]
         text = str(token)
-        match = _NUMBER.match(text)
+        match = NUMBER.match(text)
         assert match is not None
         rest = text[match.end() :]
         offset = match.end() + len(rest) - len(rest.lstrip())

@@ -38,6 +38,9 @@ UNITS: dict[str, tuple[float, Dim, str]] = {
     "N": (1.0, (1, -2, 1), "newton (kg m/s^2)"),
 }
 
+#: An unsigned number as the grammars write one (NUMBER in common.lark).
+NUMBER = re.compile(r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
 _TOKEN = re.compile(
     r"\s*(?:(?P<num>\d+(?:\.\d*)?)|(?P<name>[A-Za-z_]\w*)|(?P<op>[*/^])|(?P<neg>-))"
 )

@@ -10,7 +10,7 @@ import re
 from collections.abc import Iterable
 
 from cegis.diagnostics import CegisError
-from cegis.lang.units import DIMENSIONLESS, UnitError, dim_text, parse_unit
+from cegis.lang.units import DIMENSIONLESS, NUMBER, UnitError, dim_text, parse_unit
 from cegis.runtime.scenario import Scenario, Value
 from cegis.runtime.settings import SEED, problem
 
@@ -89,8 +89,8 @@ def parse_controller(scenario: Scenario, items: Iterable[str]) -> dict[str, floa
     return values
 
 
-#: A finite number, then anything (a unit, read by lang.units).
-_NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)(?![\d.eE])")
+#: A signed number as the grammars write one, then anything (a unit, read by lang.units).
+_NUMBER = re.compile(rf"\s*([-+]?(?:{NUMBER.pattern}))(?![\d.eE])")
 
 
 def _si(raw: str, declared: str, scale: float, where: str) -> float:
