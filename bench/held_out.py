@@ -1,18 +1,20 @@
 """Held-out coverage: how much of a fresh campaign's perception a model of a few traces holds.
 
     python bench/held_out.py TRAIN_RUN TEST_RUN [--traces 14] [--folds 5]
+        [--choose width,score] [--calibrate none,conformal] [--classes gmm:box,tree:cell]
 
 TRAIN_RUN and TEST_RUN are `cegis falsify` run folders of one scenario and controller (e.g.
-lane's first controller, `--controller p1=-0.5,p2=-0.8`, on two seeds). For each way of
-choosing the number of clusters (`learn choose width`, the bound; `score`, the least
-cross-validated interval score) and each model class (method and domain kind), the model of
-TRAIN_RUN's first --traces counterexample traces (the scenario's other `learn` settings) is
-checked against every counterexample trace of TEST_RUN in the learner's region: the share of
-those perception samples inside the model (the paper's Eq. 3), with the clusters, the worst
-cluster mean width, how many of the misses lie outside the box of the training states (where
-Eq. 3 keeps E = {0}; the others fall inside it, outside their cluster's band), how many misses
-lie within 0.1 (the output's SI unit) of E(x) and the fit's time. The issue's goal for lane: at
-least 90% with 14 traces.
+lane's first controller, `--controller p1=-0.5,p2=-0.8`, on two seeds). For each `learn
+calibrate` setting (`none`, the fitted model; `conformal`, its bands widened by the held-out
+quantile, the column "widening"), each way of choosing the number of clusters (`learn choose
+width`, the bound; `score`, the least cross-validated interval score) and each model class
+(method and domain kind), the model of TRAIN_RUN's first --traces counterexample traces (the
+scenario's other `learn` settings) is checked against every counterexample trace of TEST_RUN in
+the learner's region: the share of those perception samples inside the model (the paper's
+Eq. 3), with the clusters, the worst cluster mean width, how many of the misses lie outside the
+box of the training states (where Eq. 3 keeps E = {0}; the others fall inside it, outside their
+cluster's band), how many misses lie within 0.1 (the output's SI unit) of E(x) and the fit's
+time. The issue's goal for lane: at least 90% with 14 traces.
 
 A second table bounds what any model that is local in the E inputs can do with those traces:
 each test sample is given the range of the training errors within a box around its inputs
@@ -36,12 +38,20 @@ def main() -> int:
     parser.add_argument("train", help="run folder whose first traces are learned")
     parser.add_argument("test", help="run folder of the same controller, checked")
     parser.add_argument("--traces", type=int, default=14)
-    parser.add_argument("--folds", type=int, default=5, help="folds of choose score")
+    parser.add_argument("--folds", type=int, default=5, help="folds of choose score, calibrate")
+    parser.add_argument("--choose", default="width,score", help="comma-separated choose settings")
+    parser.add_argument(
+        "--calibrate", default="none,conformal", help="comma-separated calibrate settings"
+    )
+    parser.add_argument(
+        "--classes",
+        default="gmm:box,gmm:hull,tree:box,tree:cell",
+        help="comma-separated METHOD:DOMAIN model classes",
+    )
     args = parser.parse_args()
 
     from cegis.lang import load
     from cegis.runtime.learning.data import point_sets
-    from cegis.runtime.learning.learn import ErrorLearner
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
     train_run, test_run = read_run(Path(args.train)), read_run(Path(args.test))
@@ -54,43 +64,68 @@ def main() -> int:
         f"{args.train}, checked on the {len(test)} of {args.test}"
     )
     print(
-        "| choose | method | domain | clusters | worst mean width | held-out coverage | "
-        "misses outside the training box | misses within 0.1 (SI) of E(x) | fit |"
+        "| calibrate | choose | method | domain | clusters | worst mean width | widening | "
+        "held-out coverage | misses outside the training box | misses within 0.1 (SI) of E(x) "
+        "| fit |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     seen = point_sets(scenario, train, scenario.learn.region)
     checked = point_sets(scenario, test, scenario.learn.region)
     boxed = {name: _within(points.X, seen[name].X) for name, points in checked.items()}
-    classes = (("gmm", "box"), ("gmm", "hull"), ("tree", "box"), ("tree", "cell"))
-    for choose in ("width", "score"):
-        for method, domain in classes:
-            settings = dataclasses.replace(
-                scenario.learn,
-                choose=choose,
-                method=method,
-                domain=domain,
-                margin=0.0,
-                folds=args.folds,
-            )
-            learner = ErrorLearner(**dataclasses.asdict(settings))
-            start = time.perf_counter()
-            model = learner.fit(scenario, train)
-            spent = time.perf_counter() - start
-            for name, points in checked.items():
-                fit = learner.fits_[name]
-                inside = model.outputs[name].contains(points.X, points.e)
-                total = len(points)
-                share = inside.sum() / total if total else float("nan")
-                print(
-                    f"| {choose} | {method} | {domain} | {fit.clusters} | "
-                    f"{fit.worst_mean_width:.3g} | "
-                    f"{inside.sum()} of {total} ({share:.0%}) | "
-                    f"{(~inside & ~boxed[name]).sum()} of {(~inside).sum()} | "
-                    f"{_near_misses(model.outputs[name], points, inside)} | {spent:.1f} s |"
-                )
+    classes = [tuple(c.split(":")) for c in args.classes.split(",")]
+    for calibrate in args.calibrate.split(","):
+        for choose in args.choose.split(","):
+            for method, domain in classes:
+                _row(scenario, train, checked, boxed, args.folds, calibrate, choose, method, domain)
     print()
     _neighbourhoods(seen, checked)
     return 0
+
+
+def _row(
+    scenario: Any,
+    train: list,
+    checked: dict,
+    boxed: dict,
+    folds: int,
+    calibrate: str,
+    choose: str,
+    method: str,
+    domain: str,
+) -> None:
+    """Print one table row per output: the model of `train` under these settings on `checked`."""
+    from cegis.runtime.learning.learn import ErrorLearner
+
+    settings = dataclasses.replace(
+        scenario.learn,
+        choose=choose,
+        method=method,
+        domain=domain,
+        margin=0.0,
+        folds=folds,
+        calibrate=calibrate,
+    )
+    learner = ErrorLearner(**dataclasses.asdict(settings))
+    start = time.perf_counter()
+    model = learner.fit(scenario, train)
+    spent = time.perf_counter() - start
+    for name, points in checked.items():
+        fit = learner.fits_[name]
+        inside = model.outputs[name].contains(points.X, points.e)
+        total = len(points)
+        share = inside.sum() / total if total else float("nan")
+        widening = model.provenance.get("held_out", {}).get(name, {}).get("widening")
+        print(
+            f"| {calibrate} | {choose} | {method} | {domain} | {fit.clusters} | "
+            f"{fit.worst_mean_width:.3g} | {_number(widening)} | "
+            f"{inside.sum()} of {total} ({share:.0%}) | "
+            f"{(~inside & ~boxed[name]).sum()} of {(~inside).sum()} | "
+            f"{_near_misses(model.outputs[name], points, inside)} | {spent:.1f} s |"
+        )
+
+
+def _number(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3g}"
 
 
 #: Half-sides of the neighbourhoods, as shares of each side of the training box.

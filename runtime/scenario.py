@@ -402,6 +402,11 @@ class LearnSettings:
     traces (0: not measured; it costs `folds` more fits). `choose` "score" chooses the number of
     clusters by those folds instead of `bound`: the least cross-validated interval score at
     level `coverage` (runtime/learning/coverage.py), which weighs width against held-out misses.
+    `calibrate` "conformal" widens every band of an output by the conformal quantile at level
+    `coverage` of the held-out distances of those folds (0 when the held-out errors already lie
+    inside at that level; none with too few traces for the level): a model of a few traces
+    allows what its held-out traces say it misses, one of many is the fitted one. "none" keeps
+    the fitted model.
     """
 
     method: str = field(default="tree", metadata={"choices": ("kmeans", "gmm", "tree")})
@@ -412,9 +417,10 @@ class LearnSettings:
     miss_gap: float = field(default=0.5, metadata={"min": 0.0})
     margin: float = field(default=0.0, metadata={"min": 0.0, "max": 100.0})
     region: str = field(default="safe", metadata={"choices": ("safe", "all")})
-    folds: int = field(default=0, metadata={"min": 0, "max": 20})
+    folds: int = field(default=5, metadata={"min": 0, "max": 20})
     choose: str = field(default="width", metadata={"choices": ("width", "score")})
     coverage: float = field(default=0.9, metadata={"min": 0.5, "max": 0.999})
+    calibrate: str = field(default="conformal", metadata={"choices": ("conformal", "none")})
     seed: int = field(default=0, metadata=SEED)
 
     def __post_init__(self) -> None:
@@ -438,6 +444,11 @@ class LearnSettings:
             return (
                 "learn choose score chooses the number of clusters by cross-validation: it needs "
                 f"clusters 0 and folds 2-20, not clusters {self.clusters} and folds {self.folds}"
+            )
+        if self.calibrate == "conformal" and self.folds < 2:
+            return (
+                "learn calibrate conformal widens the bands by held-out traces: it needs folds "
+                f"2-20, not folds {self.folds} (or calibrate none)"
             )
         return None
 

@@ -254,14 +254,16 @@ def learn(
     region: str | None = None,
     folds: int | None = None,
     choose: str | None = None,
+    calibrate: str | None = None,
     notes: Callable[[str], None] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> ErrorModel:
     """The perception error model learned from the counterexample traces of falsification run
     folders (`cegis model fit`): the scenario from the runs' config unless `scenario` is
     given, the learner from its `learn` line (`region` "safe" or "all", `folds`, the
-    held-out coverage's cross-validation, and `choose` "width" or "score", how the number of
-    clusters is chosen, override it), the safe
+    held-out coverage's cross-validation, `choose` "width" or "score", how the number of
+    clusters is chosen, and `calibrate` "conformal" or "none", whether the bands are widened by
+    the held-out distances, override it), the safe
     samples too with `include_safe` (simulated again). With `out`, writes the model file; its
     `to_json()` is that file's record. `notes` gets each remark about the runs."""
     from cegis.runtime.learning.learn import fit_model
@@ -288,6 +290,8 @@ def learn(
         settings = dataclasses.replace(settings, folds=folds)
     if choose:
         settings = dataclasses.replace(settings, choose=choose)
+    if calibrate:
+        settings = dataclasses.replace(settings, calibrate=calibrate)
     folders = [str(r.folder.resolve()) for r in read]  # readable from any working folder
     model = fit_model(loaded, traces, settings, folders, labels)
     provenance = dict(model.provenance)

@@ -54,6 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="how the number of clusters is chosen: by the width bound, or by the least "
         "cross-validated interval score (needs folds; default: the scenario's learn setting)",
     )
+    fit.add_argument(
+        "--calibrate",
+        choices=("conformal", "none"),
+        help="widen the bands by the conformal quantile of the held-out distances, or not "
+        "(needs folds; default: the scenario's learn setting)",
+    )
     show = sub.add_parser("show", help="print a model's clusters and miss regions in words")
     show.add_argument("model", metavar="MODEL.json")
     show.add_argument(
@@ -86,6 +92,7 @@ def _fit(args: argparse.Namespace) -> int:
         region=args.region,
         folds=args.folds,
         choose=args.choose,
+        calibrate=args.calibrate,
         notes=lambda note: print(note, file=sys.stderr),
         progress=_progress("replaying safe samples") if args.include_safe else None,
     )

@@ -64,6 +64,14 @@ def fit_band(
     return Cluster(domain, low, up, int(len(X))), width
 
 
+def widened(cluster: Cluster, by: float) -> Cluster:
+    """The cluster with both ends of its band moved out by `by` (the output's SI unit): the
+    conformal widening of `learn calibrate conformal`. Its domain is unchanged."""
+    low = Linear(cluster.low.coef, cluster.low.bias - by)
+    up = Linear(cluster.up.coef, cluster.up.bias + by)
+    return Cluster(cluster.domain, low, up, cluster.points)
+
+
 def flat_band(e: np.ndarray, domain: Domain) -> tuple[Cluster, float]:
     """The constant band [min e, max e] over `domain` and its width: the band of a tree leaf's
     whole cell (`domain cell`), where linear ends fitted to the points would be extrapolated

@@ -4,7 +4,8 @@ On the training traces every point is inside by construction; on traces not used
 fraction inside says whether more data would change the model. `held_out` measures it without a
 fresh campaign: k-fold cross-validation over whole traces (the points of one trace are not
 independent, so a trace is held out whole). `held_out_score` scores the same folds by the
-interval score, which weighs how much a model allows against how far it misses.
+interval score, which weighs how much a model allows against how far it misses, and
+`held_out_widening` turns their distances into the conformal widening of `learn calibrate`.
 """
 
 from __future__ import annotations
@@ -95,6 +96,40 @@ def held_out_score(
     }
 
 
+def held_out_widening(
+    fit: Callable[[Sequence[Trace]], ErrorModel],
+    scenario: Scenario,
+    traces: Sequence[Trace],
+    coverage: float,
+    folds: int = 5,
+    region: str = "safe",
+    seed: int = 0,
+) -> dict[str, tuple[int, int, float | None]]:
+    """output -> (held-out points inside h_M, held-out points, widening) over the folds of
+    `held_out` (same split for the same `seed`). The widening is the conformal quantile at level
+    `coverage` of the distances from the held-out finite errors to E(x): bands moved out by it
+    on both sides hold that share of them (cross-validated, so about that share of a fresh
+    campaign's). It is 0 when that share already lies inside, and None when the traces are too
+    few for any quantile at the level (`conformal_rank` of the number of traces): the held-out
+    traces are the exchangeable units, their points are not independent."""
+    found = _cross_validated(fit, scenario, traces, folds, region, seed, _inside_and_distance)
+    enough = conformal_rank(len(traces), coverage) is not None
+    table: dict[str, tuple[int, int, float | None]] = {}
+    for name, rows in found.items():
+        distances = np.sort(rows[np.isfinite(rows[:, 1]), 1])
+        rank = conformal_rank(len(distances), coverage)
+        widening = float(distances[rank - 1]) if enough and rank is not None else None
+        table[name] = (int(rows[:, 0].sum()), len(rows), widening)
+    return table
+
+
+def conformal_rank(n: int, level: float) -> int | None:
+    """The rank ceil((n + 1) * level) of the split-conformal quantile of n scores at `level`,
+    or None when it exceeds n (fewer than level / (1 - level) scores: no finite quantile)."""
+    rank = math.ceil((n + 1) * level - 1e-9)
+    return rank if 1 <= rank <= n else None
+
+
 def interval_score(model: OutputModel, X: np.ndarray, e: np.ndarray, penalty: float) -> np.ndarray:
     """Per point (X [n, k], finite e [n]): the length of the union E(x) plus `penalty` times
     the distance from e to it (0 inside)."""
@@ -126,6 +161,15 @@ def _gap(low: np.ndarray, up: np.ndarray, e: np.ndarray) -> np.ndarray:
 def _inside(model: OutputModel, X: np.ndarray, e: np.ndarray) -> np.ndarray:
     """[n, 1]: whether each point lies in h_M."""
     return model.contains(X, e)[:, None]
+
+
+def _inside_and_distance(model: OutputModel, X: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """[n, 2]: whether each point lies in h_M, and its finite error's distance to E(x) (nan for
+    a missed detection)."""
+    finite = np.isfinite(e)
+    gap = np.full(len(e), np.nan)
+    gap[finite] = distance(model, X[finite], e[finite])
+    return np.column_stack([model.contains(X, e), gap])
 
 
 def _score(model: OutputModel, X: np.ndarray, e: np.ndarray, penalty: float) -> np.ndarray:

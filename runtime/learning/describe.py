@@ -114,4 +114,27 @@ def describe(model: ErrorModel) -> str:
                 f"  held-out coverage: {held['inside']} of {held['total']} samples ({share:.0%}) "
                 f"inside the model learned without their trace ({held['folds']}-fold over traces)"
             )
+            if "widening" in held:
+                lines.append(_widening_text(held, unit))
     return "\n".join(lines)
+
+
+def _widening_text(held: dict, unit: str) -> str:
+    """`learn calibrate conformal`'s widening in one line."""
+    level = f"{held['coverage']:.0%}"
+    widening = held["widening"]
+    if widening is None:
+        return (
+            f"  bands not widened: too few traces for a {level} conformal quantile over traces "
+            "(calibrate conformal)"
+        )
+    if widening == 0:
+        return (
+            f"  bands not widened: at least {level} of the held-out errors lie inside "
+            "(calibrate conformal)"
+        )
+    amount = f"{_number(widening)} {unit}".rstrip()
+    return (
+        f"  bands widened by {amount} on both sides: the {level} conformal quantile of the "
+        "held-out errors' distances to E(x) (calibrate conformal)"
+    )

@@ -19,6 +19,7 @@ Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -36,9 +37,10 @@ from cegis.runtime.learning.bands import (
     fit_domain,
     flat_band,
     loo_box,
+    widened,
     within,
 )
-from cegis.runtime.learning.coverage import held_out, held_out_score
+from cegis.runtime.learning.coverage import held_out, held_out_score, held_out_widening
 from cegis.runtime.learning.data import PointSet, modelled, point_sets
 from cegis.runtime.scenario import LearnSettings, Scenario
 from cegis.runtime.settings import check_fields
@@ -103,31 +105,55 @@ class ErrorLearner:
         for output, data in self.points_.items():
             outputs[output], self.fits_[output] = self._fit_output(data, scores.get(output))
         provenance = self._provenance(scenario, traces, runs)
-        if scores:
-            provenance["held_out"] = {}
-            for name, fit in self.fits_.items():
-                _, inside, total = fit.scores.get(fit.best_scored, (math.nan, 0, 0))
-                provenance["held_out"][name] = {
-                    "inside": inside,
-                    "total": total,
-                    "folds": self.settings.folds,
-                }
-        elif self.settings.folds > 1:
-            params = {**self.get_params(), "folds": 0}
-            found = held_out(
-                lambda part: ErrorLearner(**params).fit(scenario, part),
-                scenario,
-                traces,
-                self.settings.folds,
-                self.settings.region,
-                self.settings.seed,
-            )
-            provenance["held_out"] = {
-                name: {"inside": inside, "total": total, "folds": self.settings.folds}
-                for name, (inside, total) in found.items()
-            }
+        held = self._held_out(scenario, traces)
+        if held:
+            provenance["held_out"] = held
+        for name, record in held.items():
+            if record.get("widening"):
+                model = outputs[name]
+                clusters = tuple(widened(c, record["widening"]) for c in model.clusters)
+                outputs[name] = dataclasses.replace(model, clusters=clusters)
         self.model_ = ErrorModel(outputs, provenance)
         return self.model_
+
+    def _held_out(self, scenario: Scenario, traces: Sequence[Trace]) -> dict[str, dict[str, Any]]:
+        """output -> its held-out record with `folds` > 1: the points inside the model learned
+        without their trace and how many (with `choose score`, those of the number chosen) and,
+        with `calibrate conformal`, the level and the widening of its bands (None: too few
+        traces for the level). The folds' models are fitted by the same rules, each output's
+        number of clusters fixed when `choose score` chose it."""
+        settings = self.settings
+        if settings.folds < 2:
+            return {}
+        records: dict[str, dict[str, Any]] = {}
+        if settings.choose == "score":
+            for name, fit in self.fits_.items():
+                _, inside, total = fit.scores.get(fit.best_scored, (math.nan, 0, 0))
+                records[name] = {"inside": inside, "total": total, "folds": settings.folds}
+            if settings.calibrate == "none":
+                return records
+        groups: dict[int, list[str]] = {}
+        for name, fit in self.fits_.items():
+            fixed = fit.best_scored if settings.choose == "score" else 0
+            groups.setdefault(fixed or settings.clusters, []).append(name)
+        base = {**self.get_params(), "folds": 0, "calibrate": "none", "choose": "width"}
+        split = (settings.folds, settings.region, settings.seed)
+        for clusters, names in groups.items():
+            fold = ErrorLearner(**{**base, "clusters": clusters})
+            learner = functools.partial(fold.fit, scenario)
+            if settings.calibrate == "conformal":
+                found = held_out_widening(learner, scenario, traces, settings.coverage, *split)
+            else:
+                rows = held_out(learner, scenario, traces, *split)
+                found = {name: (*row, None) for name, row in rows.items()}
+            for name in names:
+                inside, total, widening = found[name]
+                record = records.setdefault(
+                    name, {"inside": inside, "total": total, "folds": settings.folds}
+                )
+                if settings.calibrate == "conformal":
+                    record.update(coverage=settings.coverage, widening=widening)
+        return records
 
     def _scores(
         self, scenario: Scenario, traces: Sequence[Trace]
@@ -135,7 +161,7 @@ class ErrorLearner:
         """output -> number of clusters -> (cross-validated interval score, held-out points
         inside, held-out finite points), for every number up to `max_clusters` (`choose
         score`). Each number's folds are fitted with that many clusters."""
-        params = {**self.get_params(), "choose": "width", "folds": 0}
+        params = {**self.get_params(), "choose": "width", "folds": 0, "calibrate": "none"}
         tables: dict[str, dict[int, tuple[float, int, int]]] = {o: {} for o in self.points_}
         for k in range(1, self.settings.max_clusters + 1):
             found = held_out_score(

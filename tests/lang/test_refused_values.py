@@ -236,7 +236,7 @@ def test_a_learn_setting_takes_its_declared_limit_and_refuses_beyond_it(name, si
     beyond = limit - step if side == "min" else limit + step
     shipped = next(line for line in LANE.splitlines() if line.startswith("learn "))
     for value, codes in ((limit, []), (beyond, ["E406"])):
-        text = LANE.replace(shipped, f"learn domain box, {name} {value}")
+        text = LANE.replace(shipped, f"learn domain box, calibrate none, {name} {value}")
         found = [d for d in analyze(text, "/w/s.scn").diagnostics if d.is_error]
         assert [d.code for d in found] == codes, (name, value, [d.message for d in found])
         if codes:
@@ -249,7 +249,8 @@ def test_a_learn_setting_takes_its_declared_limit_and_refuses_beyond_it(name, si
     [
         ("learn margin 0.2", "widens box domains only"),
         ("learn domain oblique, margin 0.2", "widens box domains only"),
-        ("learn choose score", "it needs clusters 0 and folds 2-20"),
+        ("learn choose score, folds 0, calibrate none", "it needs clusters 0 and folds 2-20"),
+        ("learn folds 0", "it needs folds 2-20, not folds 0 (or calibrate none)"),
         ("learn choose score, folds 5, clusters 3", "not clusters 3 and folds 5"),
         ("learn method gmm, domain cell", "it needs method tree, not method gmm"),
     ],

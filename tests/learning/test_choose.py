@@ -36,7 +36,7 @@ def test_the_interval_score_is_the_union_length_plus_the_penalised_miss():
 def test_choose_score_keeps_the_number_with_the_least_held_out_score():
     X, e = _staircase(240, np.random.default_rng(0))
     traces = point_traces(X, e, per_trace=20)
-    params = {"max_clusters": 4, "folds": 3, "region": "all", "domain": "box"}
+    params = {"max_clusters": 4, "folds": 3, "region": "all", "domain": "box", "calibrate": "none"}
     learner = ErrorLearner(choose="score", **params)
     model = learner.fit(LANE, traces)
     fit = learner.fits_["d_hat"]
@@ -71,6 +71,7 @@ def test_a_higher_coverage_weighs_misses_more_and_keeps_fewer_clusters():
     X, e = _staircase(240, np.random.default_rng(1))
     traces = point_traces(X, e, per_trace=20)
     params = {"choose": "score", "max_clusters": 6, "folds": 3, "region": "all", "domain": "box"}
+    params["calibrate"] = "none"
     loose, strict = ErrorLearner(coverage=0.5, **params), ErrorLearner(coverage=0.999, **params)
     loose.fit(LANE, traces)
     strict.fit(LANE, traces)
@@ -79,7 +80,10 @@ def test_a_higher_coverage_weighs_misses_more_and_keeps_fewer_clusters():
 
 @pytest.mark.parametrize(
     "params",
-    [{"choose": "score"}, {"choose": "score", "folds": 5, "clusters": 3}],
+    [
+        {"choose": "score", "folds": 0, "calibrate": "none"},
+        {"choose": "score", "folds": 5, "clusters": 3},
+    ],
 )
 def test_choose_score_needs_folds_and_a_free_number_of_clusters(params):
     with pytest.raises(CegisError, match="needs clusters 0 and folds 2-20"):

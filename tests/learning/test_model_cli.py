@@ -109,8 +109,8 @@ def _config(run_dir: Path) -> str:
         (["model", "fit", "{run}"], "--out"),
         (["model", "frobnicate"], "invalid choice"),
         (
-            ["model", "fit", "{run}", "--out", "{tmp}/m.json", "--choose", "score"],
-            "needs clusters 0",
+            ["model", "fit", "{run}", "--out", "{tmp}/m.json", "--folds", "0"],
+            "needs folds 2-20, not folds 0 (or calibrate none)",
         ),
     ],
 )
