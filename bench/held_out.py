@@ -1,6 +1,6 @@
 """Held-out coverage: how much of a fresh campaign's perception a model of a few traces holds.
 
-    python bench/held_out.py TRAIN_RUN TEST_RUN [--traces 14] [--folds 5]
+    python bench/held_out.py TRAIN_RUN TEST_RUN [--traces 14] [--folds 5] [--scenario SCN]
         [--choose width,score] [--calibrate none,conformal] [--classes gmm:box,tree:cell]
 
 TRAIN_RUN and TEST_RUN are `cegis falsify` run folders of one scenario and controller (e.g.
@@ -38,6 +38,7 @@ def main() -> int:
     parser.add_argument("train", help="run folder whose first traces are learned")
     parser.add_argument("test", help="run folder of the same controller, checked")
     parser.add_argument("--traces", type=int, default=14)
+    parser.add_argument("--scenario", help="the .scn file (default: the runs' own, if one)")
     parser.add_argument("--folds", type=int, default=5, help="folds of choose score, calibrate")
     parser.add_argument("--choose", default="width,score", help="comma-separated choose settings")
     parser.add_argument(
@@ -55,7 +56,7 @@ def main() -> int:
     from cegis.runtime.learning.runs import read_run, run_scenario, run_traces
 
     train_run, test_run = read_run(Path(args.train)), read_run(Path(args.test))
-    scenario = load(run_scenario([train_run, test_run]))
+    scenario = load(run_scenario([train_run, test_run], args.scenario))
     train, _ = run_traces(scenario, [train_run])
     train = train[: args.traces]
     test, _ = run_traces(scenario, [test_run])

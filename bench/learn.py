@@ -1,7 +1,7 @@
 """Benchmark of surrogate learning: fitting the error model to counterexample traces.
 
     python bench/learn.py [RUN_DIR ...] [--traces 40] [--repeat 5] [--method tree|gmm|kmeans]
-        [--domain cell|box|oblique|hull]
+        [--domain cell|box|oblique|hull] [--scenario SCN]
 
 RUN_DIRs are run folders of `cegis falsify` of one scenario (their counterexamples are pooled in
 order), e.g. the paper's first braking controller (--controller p1=25,p2=7.02 --sampler random
@@ -30,6 +30,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="*", help="run folders of one scenario (default: make one)")
     parser.add_argument("--traces", type=int, default=40)
+    parser.add_argument("--scenario", help="the .scn file (default: the runs' own, if one)")
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--method", choices=("tree", "gmm", "kmeans"))
     parser.add_argument("--domain", choices=("cell", "box", "oblique", "hull"))
@@ -42,7 +43,7 @@ def main() -> int:
 
     folders = [Path(r) for r in args.runs] or [_campaign()]
     runs = [read_run(folder) for folder in folders]
-    scenario = load(run_scenario(runs))
+    scenario = load(run_scenario(runs, args.scenario))
     traces, _ = run_traces(scenario, runs)
     traces = traces[: args.traces]
     folder = ", ".join(str(f) for f in folders)
