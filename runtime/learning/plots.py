@@ -15,6 +15,7 @@ model file); points held by none (E = {0} with e = 0) are grey.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -28,6 +29,8 @@ from cegis.runtime.surrogate.error_model import TOLERANCE, Domain, ErrorModel, O
 from cegis.runtime.trace import Trace
 
 _GRID = 160
+#: Legend entries per column of the 1-input band plot (more clusters: more columns, wider figure).
+_LEGEND_ROWS = 22
 
 
 def plot_model(
@@ -167,7 +170,9 @@ def _bands_1d(
     low_x, high_x = _extent(output, points)
     grid = np.linspace(low_x[0], high_x[0], _GRID * 4)[:, None]
     bands = output.bands(grid)
-    fig = Figure(figsize=(10, 4.8), layout="constrained")
+    entries = len(output.clusters) + 1 + bool(output.miss_regions)
+    columns = math.ceil(entries / _LEGEND_ROWS)
+    fig = Figure(figsize=(10 + 1.6 * (columns - 1), 4.8), layout="constrained")
     ax = fig.subplots()
     handles = []
     for j, cluster in enumerate(output.clusters):
@@ -202,7 +207,9 @@ def _bands_1d(
     ax.set_xlim(low_x[0], high_x[0])
     ax.set_xlabel(_axis_label(output.inputs[0], units))
     ax.set_ylabel(f"E: {output.output} - nominal ({units.get(output.output, '')})")
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.legend(
+        handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), ncols=columns
+    )
     ax.set_title(
         f"learned perception error model of {output.output} (bands over their domains)", fontsize=9
     )

@@ -196,3 +196,22 @@ def test_domain_numbers_on_a_crowded_plot_never_cover_one_another():
     gaps = np.abs(centres[:, None] - centres[None])
     apart = (gaps[..., 0] >= 0.35) | (gaps[..., 1] >= 0.05)
     assert apart[~np.eye(shown, dtype=bool)].all()
+
+
+def test_a_one_input_model_of_40_clusters_plots_with_every_legend_entry_inside(tmp_path):
+    import warnings
+
+    from learning_helpers import BRAKING
+
+    from cegis.runtime.learning.plots import plot_model
+    from cegis.runtime.surrogate.error_model import Box, Cluster, ErrorModel, Linear, OutputModel
+
+    clusters = tuple(
+        Cluster(Box((float(i),), (i + 0.8,)), Linear((0.0,), -0.1 * i), Linear((0.0,), 0.1 * i))
+        for i in range(40)
+    )
+    model = ErrorModel({"d_hat": OutputModel("d_hat", ("d",), clusters)}, {"units": {"d": "m"}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # constrained layout warns when the legend crowds the axes
+        paths = plot_model(model, BRAKING, tmp_path)
+    assert [p.name for p in paths] == ["d_hat_model.png"]
