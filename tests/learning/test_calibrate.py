@@ -80,3 +80,14 @@ def test_too_few_traces_for_the_level_leave_the_model_as_fitted():
     nine = dataclasses.replace(ErrorLearner(**SETTINGS).settings, coverage=0.8)
     lower = ErrorLearner(**dataclasses.asdict(nine)).fit(LANE, traces)
     assert lower.provenance["held_out"]["d_hat"]["widening"] is not None
+
+
+def test_choose_score_widens_by_the_folds_of_the_number_it_chose():
+    traces = _moving_step(12, np.random.default_rng(0))
+    params = {**SETTINGS, "choose": "score", "max_clusters": 4}
+    learner = ErrorLearner(**params)
+    model = learner.fit(LANE, traces)
+    chosen = learner.fits_["d_hat"].clusters
+    fold = ErrorLearner(**{**SETTINGS, "clusters": chosen, "calibrate": "none", "folds": 0})
+    again = held_out_widening(lambda part: fold.fit(LANE, part), LANE, traces, 0.9, 5, "all")
+    assert model.provenance["held_out"]["d_hat"]["widening"] == again["d_hat"][2]
