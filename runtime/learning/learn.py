@@ -12,7 +12,10 @@ For each output with an `E(...)` term the points (x, e) of `data.point_sets` are
 
 Boxes and bands are then widened by `margin` times their leave-one-out margins (0 keeps the
 paper's exact model), never past the box of all the output's states (with the same margin).
-Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the arithmetic
+With `calibrate conformal` (the default) every band of an output is then moved out on both
+sides by the conformal quantile of its held-out distances (`coverage.held_out_widening`): 0
+when the model holds its own held-out traces, a step of the detector's error when a few traces
+do not. Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the arithmetic
 `OutputModel.contains` uses.
 """
 
