@@ -15,8 +15,8 @@ paper's exact model), never past the box of all the output's states (with the sa
 With `calibrate conformal` (the default) every band of an output is then moved out on both
 sides by the conformal quantile of its held-out distances (`coverage.held_out_widening`): 0
 when the model holds its own held-out traces, a step of the detector's error when a few traces
-do not. Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the arithmetic
-`OutputModel.contains` uses.
+do not. Every training point lies in the learned h_M (the paper's Eq. 3), exactly in the
+arithmetic `OutputModel.contains` uses.
 """
 
 from __future__ import annotations
@@ -139,11 +139,9 @@ class ErrorLearner:
         for name, fit in self.fits_.items():
             fixed = fit.best_scored if settings.choose == "score" else 0
             groups.setdefault(fixed or settings.clusters, []).append(name)
-        base = {**self.get_params(), "folds": 0, "calibrate": "none", "choose": "width"}
         split = (settings.folds, settings.region, settings.seed)
         for clusters, names in groups.items():
-            fold = ErrorLearner(**{**base, "clusters": clusters})
-            learner = functools.partial(fold.fit, scenario)
+            learner = functools.partial(self._fold_learner(clusters).fit, scenario)
             if settings.calibrate == "conformal":
                 found = held_out_widening(learner, scenario, traces, settings.coverage, *split)
             else:
@@ -158,17 +156,22 @@ class ErrorLearner:
                     record.update(coverage=settings.coverage, widening=widening)
         return records
 
+    def _fold_learner(self, clusters: int) -> ErrorLearner:
+        """The learner of one cross-validation fold: these settings with `clusters` fixed (0:
+        chosen by `bound`), measuring no held-out coverage and widening nothing."""
+        params = {**self.get_params(), "choose": "width", "folds": 0, "calibrate": "none"}
+        return ErrorLearner(**{**params, "clusters": clusters})
+
     def _scores(
         self, scenario: Scenario, traces: Sequence[Trace]
     ) -> dict[str, dict[int, tuple[float, int, int]]]:
         """output -> number of clusters -> (cross-validated interval score, held-out points
         inside, held-out finite points), for every number up to `max_clusters` (`choose
         score`). Each number's folds are fitted with that many clusters."""
-        params = {**self.get_params(), "choose": "width", "folds": 0, "calibrate": "none"}
         tables: dict[str, dict[int, tuple[float, int, int]]] = {o: {} for o in self.points_}
         for k in range(1, self.settings.max_clusters + 1):
             found = held_out_score(
-                lambda part, k=k: ErrorLearner(**{**params, "clusters": k}).fit(scenario, part),
+                functools.partial(self._fold_learner(k).fit, scenario),
                 scenario,
                 traces,
                 self.settings.coverage,
