@@ -359,9 +359,10 @@ def check(
     """Run (or, with `resume`, continue) Algorithm 1 in the folder `out` (default
     runs/<scenario>-<time>): synthesize, falsify on the simulator, learn, repeat. `workers`,
     `executor` and `scheduler` say where episodes run (never what they give); `certify`
-    overrides the worlds of a success's certificate (default: the scenario's `certify` line; 0:
-    none); `report` writes OUT/report.html; `on_phase(phase, iteration, record)` sees the
-    loop's progress (record: the iteration's IterationRecord, or None)."""
+    overrides the worlds of the certificate that follows a campaign without counterexamples,
+    whose violations the loop learns from (default: the scenario's `certify` line; 0: none);
+    `report` writes OUT/report.html; `on_phase(phase, iteration, record)` sees the loop's
+    progress (record: the iteration's IterationRecord, or None)."""
     from cegis.runtime.falsify.run import Execution
     from cegis.runtime.loop.algorithm import CheckOptions
     from cegis.runtime.loop.algorithm import check as algorithm_1

@@ -1,9 +1,11 @@
 """`cegis check SCENARIO`: Algorithm 1 end to end, with a run folder that survives a crash.
 
 Synthesize controller parameters on the surrogate, falsify them on the simulator, learn the
-perception model from every counterexample so far, repeat; a success ends with a statistical
-certificate of the final controller (DIR/certificate). Writes DIR/result.json, one folder per
-iteration, and DIR/report.html. Exit 0: success (the falsifier found nothing), 1: failure
+perception model from every counterexample so far, repeat. A campaign that finds nothing is
+followed by a statistical certificate of the controller on fresh worlds (DIR/iter-NN/certificate):
+its violations send the loop on, and a success is a certificate without one. Writes
+DIR/result.json, one folder per iteration, and DIR/report.html. Exit 0: success (neither the
+falsifier nor the certificate found a counterexample), 1: failure
 (synthesis infeasible, model unchanged, or the iteration cap), 2: bad input, 3: no verdict
 (some simulations failed and none found a counterexample).
 """
@@ -36,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--certify",
         metavar="N",
         type=int,
-        help="worlds of a success's certificate (default: the scenario's certify n; 0: none)",
+        help="worlds of the certificate after a campaign that finds nothing (default: the "
+        "scenario's certify n; 0: none, success when the campaign finds nothing)",
     )
     parser.add_argument(
         "--prove",
@@ -150,6 +153,12 @@ def _verdict(record: IterationRecord) -> str:
     if not record.synthesized:
         return f"synthesis failed ({record.synthesis.get('reason')})"
     falsified = record.falsification or {}
-    if not falsified.get("counterexamples"):
-        return "no counterexample" if not falsified.get("errors") else "simulation errors"
-    return "falsified" + ("" if record.changed is not False else ", model unchanged")
+    certificate = record.certificate or {}
+    unchanged = "" if record.changed is not False else ", model unchanged"
+    if falsified.get("counterexamples"):
+        return "falsified" + unchanged
+    if certificate.get("violations"):
+        return f"certificate: {certificate['violations']} of {certificate['n']} violate" + unchanged
+    if falsified.get("errors") or certificate.get("errors"):
+        return "simulation errors"
+    return "no counterexample"

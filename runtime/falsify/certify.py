@@ -55,11 +55,13 @@ class CertifyConfig:
         return CampaignConfig(sampler="random", budget=self.n, seed=self.seed, batch=BATCH)
 
 
-def certificate_seed(seed: int) -> int:
-    """The campaign seed of the certificate of a check run with seed `seed`. It lies in
+def certificate_seed(seed: int, attempt: int = 0) -> int:
+    """The campaign seed of a check run's certificate: the run's seed `seed`, `attempt` the
+    certificates the run took before (each after a campaign that found nothing; a certificate
+    that finds a violation sends the loop on, and the next one draws fresh worlds). It lies in
     [2^32, 2^33), where no campaign of the loop lies (`derived_seed` draws 32-bit values, the
     bench's independent check uses seeds near 10^6), so its worlds are a stream of their own."""
-    return 2**32 + int(np.random.SeedSequence([seed, 0, 4]).generate_state(1)[0])
+    return 2**32 + int(np.random.SeedSequence([seed, attempt, 4]).generate_state(1)[0])
 
 
 def certify(

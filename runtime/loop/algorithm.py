@@ -3,11 +3,17 @@
     model <- h*_M (E = {0}); p <- the template's initial values; Xi* <- {}
     repeat
         synthesize p on the surrogate against the model      (failure: synthesis_infeasible)
-        falsify p on the simulator, a full campaign          (none found: success)
+        falsify p on the simulator, a full campaign
+        none found: certify p on N fresh i.i.d. worlds        (no violation: success)
         classify the counterexamples; did any leave the model? (none did: model_unchanged)
         Xi* <- Xi* + counterexamples; model <- learn(Xi*)
     until max_iterations                                     (failure: max_iterations)
-    on success: certify p on N i.i.d. worlds, the first p as the positive control
+
+The certificate is the last falsifier: a controller that fails in a small share of worlds can
+pass a campaign of a few hundred samples, and the certificate's violating worlds are
+counterexamples like the campaign's. The success's certificate, on worlds no other step used,
+runs the first p on the same worlds as the positive control (`certify n 0`: no certificate,
+the paper's loop).
 
 Every step reads its inputs from the run folder and writes its output there before the next step
 starts (see rundir), so the loop always continues from what is on disk: a resumed run and an
@@ -29,9 +35,9 @@ import numpy as np
 
 from cegis.files import FolderLock, write_json
 from cegis.runtime.falsify.campaign import CampaignConfig
-from cegis.runtime.falsify.certify import CertifyConfig, certificate_seed, certify
+from cegis.runtime.falsify.certify import CONTROLLER, CertifyConfig, certificate_seed, certify
 from cegis.runtime.falsify.run import Execution, falsify
-from cegis.runtime.falsify.store import Store
+from cegis.runtime.falsify.store import STORE, Store
 from cegis.runtime.inputs import input_digests, scenario_sha256
 from cegis.runtime.learning.coverage import coverage
 from cegis.runtime.learning.data import exact_model
@@ -54,7 +60,7 @@ Listener = Callable[[str, int, IterationRecord | None], None]
 class CheckOptions:
     """What a check run needs besides the scenario. `seed` and `max_iterations` define the run's
     results; `execution` only where the episodes run. `certify` overrides the scenario's
-    certificate size (0: no certificate)."""
+    certificate size (0: no certificate, the paper's loop)."""
 
     seed: int = 0
     max_iterations: int = 10
@@ -140,6 +146,9 @@ def _algorithm_1(
             break
         controller = step.controller
         found = step.falsification(controller, record)
+        if not found and options.certificate_worlds(scenario):
+            attempt = sum(it.certificate is not None for it in iterations)
+            found = step.certification(controller, record, attempt, first=iterations[0])
         if not found:
             step.keep_worst_trace(controller)
             status, reason = step.verdict(record)
@@ -151,36 +160,9 @@ def _algorithm_1(
             status, reason = "failure", "model_unchanged"
             break
     result = _result(scenario, options, status, reason, controller, iterations, run)
-    result["certificate"] = None
-    if status == "success" and options.certificate_worlds(scenario):
-        tell("certification", len(iterations), None)
-        result["certificate"] = _certificate(scenario, run, options, controller, iterations)
     result["time_s"] = _total_time(iterations)
     write_json(run.result, result)
     return result
-
-
-def _certificate(
-    scenario: Scenario,
-    run: RunDir,
-    options: CheckOptions,
-    controller: Mapping[str, float],
-    iterations: list[IterationRecord],
-) -> dict[str, Any]:
-    """The certificate of the final controller in DIR/certificate, on a seed stream no campaign
-    of the loop uses, with the loop's first controller as the positive control (none when the
-    first controller is the final one)."""
-    template = scenario.controller
-    first = {p.name: p.from_unit(iterations[0].controller[p.name]) for p in template.params}
-    config = CertifyConfig(
-        options.certificate_worlds(scenario),
-        scenario.certify.confidence,
-        certificate_seed(options.seed),
-    )
-    against = None if first == dict(controller) else first
-    return certify(
-        scenario, controller, run.certificate, config, against, options.execution, resume=True
-    )
 
 
 class _Iteration:
@@ -257,6 +239,38 @@ class _Iteration:
             traces = {i: store.trace(i) for i in (s.index for s in result.counterexamples)}
         return [(sample, traces[sample.index]) for sample in result.counterexamples]
 
+    def certification(
+        self,
+        controller: Mapping[str, float],
+        record: IterationRecord,
+        attempt: int,
+        first: IterationRecord,
+    ) -> list:
+        """The certificate of p on worlds of its own (the run's `attempt`-th stream), after a
+        campaign that found nothing; returns its violating worlds as (sample, trace) pairs. A
+        certificate without a violation runs the loop's first controller on the same worlds as
+        the positive control (none when p is the first controller)."""
+        self.tell("certification", self.k, record)
+        started = time.perf_counter()
+        scenario, execution = self.scenario, self.options.execution
+        config = CertifyConfig(
+            self.options.certificate_worlds(scenario),
+            scenario.certify.confidence,
+            certificate_seed(self.options.seed, attempt),
+        )
+        out = self.run.certificate(self.k)
+        record.certificate = certify(scenario, controller, out, config, None, execution, True)
+        template = scenario.controller
+        initial = {p.name: p.from_unit(first.controller[p.name]) for p in template.params}
+        if not record.certificate["violations"] and initial != dict(controller):
+            record.certificate = certify(
+                scenario, controller, out, config, initial, execution, True
+            )
+        record.times["certificate_s"] = round(time.perf_counter() - started, 3)
+        with Store(out / CONTROLLER / STORE) as store:
+            violating = [sample for sample in store.samples() if sample.violated]
+            return [(sample, store.trace(sample.index)) for sample in violating]
+
     def keep_worst_trace(self, controller: Mapping[str, float]) -> None:
         """A campaign without counterexamples stores no trace: simulate its lowest-robustness
         sample again (episodes are deterministic) so the report can show how close it came."""
@@ -269,9 +283,10 @@ class _Iteration:
         write_json(path, trace.to_json())
 
     def verdict(self, record: IterationRecord) -> tuple[str, str]:
-        """No counterexample: success, unless some simulations failed (no verdict on those)."""
+        """No counterexample: success, unless some simulations (of the campaign or the
+        certificate) failed (no verdict on those)."""
         assert record.falsification is not None
-        if record.falsification["errors"]:
+        if record.falsification["errors"] or (record.certificate or {}).get("errors"):
             return "inconclusive", "simulation_errors"
         return "success", "no_counterexample"
 
@@ -351,6 +366,8 @@ def _result(
     template = scenario.controller
     last_model = next((it.model["path"] for it in reversed(iterations) if it.model), None)
     ran = [it.falsification for it in iterations if it.falsification]
+    certified = [it.certificate for it in iterations if it.certificate]
+    last = iterations[-1].certificate
     return {
         "format": "cegis-check",
         "version": 1,
@@ -365,12 +382,14 @@ def _result(
         "controller": {p.name: p.in_unit(controller[p.name]) for p in template.params},
         "controller_units": {p.name: p.unit for p in template.params},
         "iterations": [it.to_json() for it in iterations],
-        "simulations": sum(f["simulations"] for f in ran),
-        "counterexamples": sum(f["counterexamples"] for f in ran),
+        "simulations": sum(f["simulations"] for f in ran) + sum(c["n"] for c in certified),
+        "counterexamples": sum(f["counterexamples"] for f in ran)
+        + sum(c["violations"] for c in certified),
         "model": last_model,
         "settings": {
             "falsify": asdict(scenario.falsify),
             "synthesize": asdict(scenario.synthesize),
             "learn": asdict(scenario.learn),
         },
+        "certificate": last if status != "failure" else None,
     }

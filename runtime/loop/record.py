@@ -14,9 +14,12 @@ class IterationRecord:
 
     - controller: p as synthesized (declared units); synthesis: its synthesis.json record;
     - times: wall-clock seconds of each step run so far (synthesis_s, falsification_s,
-      learning_s);
+      certificate_s, learning_s);
     - falsification: the campaign's falsification.json summary (absent when synthesis failed);
-    - counterexamples: {"new", "total"}: this campaign's and Xi*'s so far;
+    - certificate: after a campaign that found nothing, the certificate of p (certificate.json:
+      violations of n fresh i.i.d. worlds); its violations are the iteration's counterexamples;
+    - counterexamples: {"new", "total"}: this iteration's (campaign's or certificate's) and
+      Xi*'s so far;
     - classification: counterexamples per class (cegis.runtime.loop.classify.CLASSES);
     - held_out_coverage: per output, how many of the new counterexamples' perception samples
       lay inside the model synthesis played against ({"inside", "total"});
@@ -31,6 +34,7 @@ class IterationRecord:
     synthesis: dict[str, Any]
     times: dict[str, float | None] = field(default_factory=dict)
     falsification: dict[str, Any] | None = None
+    certificate: dict[str, Any] | None = None
     counterexamples: dict[str, int] | None = None
     classification: dict[str, int] | None = None
     held_out_coverage: dict[str, dict[str, int]] | None = None

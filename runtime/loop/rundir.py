@@ -4,10 +4,11 @@
     DIR/iter-01/synthesis.json  the synthesizer's record for iteration 1
     DIR/iter-01/falsify/      the campaign's run folder (store.sqlite, samples.csv, ...)
     DIR/iter-01/worst_trace.json  a campaign without counterexamples: its lowest-robustness trace
+    DIR/iter-01/certificate/  a campaign that found nothing: the certificate of p (certificate.json,
+                              one campaign folder per controller); its violations are the
+                              iteration's counterexamples
     DIR/iter-01/model.json    the perception model learned from every counterexample so far
     DIR/iter-01/iteration.json  the iteration's summary, written last: the iteration is done
-    DIR/certificate/          a success's certificate (certificate.json, one campaign folder
-                              per controller)
     DIR/result.json           the verdict, written when the loop ends
     DIR/report.html, DIR/plots/  the report (named in cegis.runtime.report.html)
 
@@ -127,10 +128,9 @@ class RunDir:
         """iteration.json: written last, so its presence says iteration k is done."""
         return self.iteration(k) / "iteration.json"
 
-    @property
-    def certificate(self) -> Path:
-        """A success's certificate: certificate.json and one campaign folder per controller."""
-        return self.root / "certificate"
+    def certificate(self, k: int) -> Path:
+        """Iteration k's certificate: certificate.json and one campaign folder per controller."""
+        return self.iteration(k) / "certificate"
 
     def relative(self, path: Path) -> str:
         """`path` as the records name it: relative to the run folder."""

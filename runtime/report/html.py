@@ -249,8 +249,8 @@ def _certificate(record: dict[str, Any] | None, units: dict[str, str]) -> list[s
         ]
     parts.append(
         f'<p class="note">Worlds drawn by a <code>random</code> campaign with seed '
-        f"{record['seed']}, a stream no campaign of the loop uses "
-        f"(<code>certificate/</code>).</p>"
+        f"{record['seed']}, a stream no other step of the loop uses "
+        f"(<code>iter-NN/certificate/</code> of the last iteration).</p>"
     )
     return parts
 
@@ -259,13 +259,15 @@ def _iteration_table(iterations: list[IterationRecord]) -> str:
     head = (
         "<tr><th>iteration</th><th>controller</th><th>synthesis</th><th>worst-case "
         "robustness on M</th><th>simulations</th><th>counterexamples (new / total)</th>"
-        "<th>clusters</th><th>a / b / c / d</th><th>model changed</th></tr>"
+        "<th>certificate (violations / worlds)</th><th>clusters</th><th>a / b / c / d</th>"
+        "<th>model changed</th></tr>"
     )
     rows = [head]
     for it in iterations:
         synthesis = it.synthesis
         falsified = it.falsification or {}
         found = it.counterexamples
+        certified = it.certificate
         clusters = it.regions()
         classes = it.classification
         cells = [
@@ -275,6 +277,7 @@ def _iteration_table(iterations: list[IterationRecord]) -> str:
             _number(_overall(synthesis)),
             _number(falsified.get("simulations")),
             f"{found['new']} / {found['total']}" if found else "-",
+            f"{certified['violations']} / {certified['n']}" if certified else "-",
             str(clusters),
             " / ".join(str(classes[c]) for c in CLASSES) if classes else "-",
             _number(it.changed),
@@ -321,6 +324,19 @@ def _details(it: IterationRecord, run: RunDir, step: float) -> str:
         )
         for rule in falsified["rules"]:
             lines.append(f"<li>Counterexamples when <code>{e(rule)}</code></li>")
+    certified = it.certificate
+    if certified:
+        lines.append(
+            f"<li>Certificate (<code>iter-{it.iteration:02d}/certificate/</code>, seed "
+            f"{certified['seed']}): {certified['violations']} of {certified['n']} fresh worlds "
+            f"violate, {certified['errors']} simulations failed"
+            + (
+                "; its violations are this iteration's counterexamples"
+                if certified["violations"]
+                else ""
+            )
+            + ".</li>"
+        )
     coverage = it.held_out_coverage
     if coverage:
         shown = ", ".join(

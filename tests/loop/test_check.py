@@ -24,7 +24,7 @@ from cegis.runtime.falsify.run import Execution
 from cegis.runtime.falsify.store import Store
 from cegis.runtime.learning.data import exact_model
 from cegis.runtime.learning.learn import fit_model
-from cegis.runtime.loop.algorithm import CheckOptions, _certificate
+from cegis.runtime.loop.algorithm import CheckOptions, _Iteration
 from cegis.runtime.loop.classify import CLASSES, classify
 from cegis.runtime.loop.record import IterationRecord
 from cegis.runtime.loop.rundir import RunDir
@@ -243,7 +243,10 @@ def test_a_success_ends_with_a_certificate_in_result_json_and_the_report(tmp_pat
     assert certificate["seed"] == certificate_seed(3)
     assert certificate["seed"] != result["iterations"][0]["falsification"]["seed"]
     assert certificate["against"] is None  # the first controller is the final one
-    assert certificate == json.loads((out / "certificate" / "certificate.json").read_text())
+    assert certificate == result["iterations"][0]["certificate"]
+    assert certificate == json.loads(
+        (out / "iter-01" / "certificate" / "certificate.json").read_text()
+    )
     bad = certificate["violations"] + certificate["errors"]
     assert certificate["upper_bound"] == pytest.approx(clopper_pearson_upper(bad, 6, 0.9))
     printed = capsys.readouterr().out
@@ -254,22 +257,54 @@ def test_a_success_ends_with_a_certificate_in_result_json_and_the_report(tmp_pat
     off = tmp_path / "off"
     assert main(["check", str(scenario), "--seed", "3", "--out", str(off), "--certify", "0"]) == 0
     assert json.loads((off / "result.json").read_text())["certificate"] is None
-    assert not (off / "certificate").exists()
+    assert not (off / "iter-01" / "certificate").exists()
 
 
-def test_the_certificate_of_a_check_takes_the_first_controller_as_its_control(tmp_path):
+def test_a_certificate_that_finds_a_violation_sends_the_loop_on(tmp_path, capsys):
+    # A one-sample campaign misses what the first controller's 6-world certificate finds: the
+    # certificate's violating worlds are the iteration's counterexamples, learned from.
+    scenario = small_lane(tmp_path)
+    text = re.sub(
+        r"^falsify .*$",
+        "falsify sampler random, budget 1, seed 0",
+        scenario.read_text(),
+        flags=re.M,
+    )
+    scenario.write_text(text)
+    out = tmp_path / "run"
+    argv = ["check", str(scenario), "--seed", "1", "--max-iterations", "1", "--out", str(out)]
+    assert main(argv) == 1
+    result = json.loads((out / "result.json").read_text())
+    (it,) = result["iterations"]
+    certificate = it["certificate"]
+    assert it["falsification"]["counterexamples"] == 0 and certificate["violations"] == 2
+    assert certificate["seed"] == certificate_seed(1) and certificate["against"] is None
+    assert it["counterexamples"] == {"new": 2, "total": 2} and it["changed"] is True
+    assert (out / "iter-01" / "model.json").is_file()
+    assert result["reason"] == "max_iterations" and result["certificate"] is None
+    assert (result["simulations"], result["counterexamples"]) == (1 + 6, 2)
+    assert "certificate: 2 of 6 violate" in capsys.readouterr().out
+    assert "<td>2 / 6</td>" in (out / "report.html").read_text()
+
+
+def test_a_clean_certificate_takes_the_first_controller_as_its_control(tmp_path):
     scenario = load(small_lane(tmp_path))
     final = {"p1": -3.23, "p2": -0.229}
-    iterations = [IterationRecord(1, {"p1": -0.5, "p2": -0.8}, {}), IterationRecord(2, final, {})]
+    first = IterationRecord(1, {"p1": -0.5, "p2": -0.8}, {})
+    record = IterationRecord(2, final, {})
     run = RunDir(tmp_path / "run")
     options = CheckOptions(seed=4, execution=Execution(workers=2, progress=False), certify=3)
-    record = _certificate(scenario, run, options, final, iterations)
-    assert record["n"] == 3 and record["seed"] == certificate_seed(4)
-    assert record["against"]["controller"] == {"p1": -0.5, "p2": -0.8}
-    assert sum(record["against"]["paired"].values()) == 3
+    step = _Iteration(scenario, run, 2, options, lambda *_: None)
+    assert step.certification(final, record, attempt=1, first=first) == []
+    certificate = record.certificate
+    assert certificate["n"] == 3 and certificate["violations"] == 0
+    assert certificate["seed"] == certificate_seed(4, 1) != certificate_seed(4)
+    assert certificate["against"]["controller"] == {"p1": -0.5, "p2": -0.8}
+    assert sum(certificate["against"]["paired"].values()) == 3
     for folder in ("controller", "against"):
-        summary = json.loads((run.root / "certificate" / folder / "falsification.json").read_text())
-        assert summary["seed"] == certificate_seed(4) and summary["sampler"] == "random"
+        path = run.certificate(2) / folder / "falsification.json"
+        summary = json.loads(path.read_text())
+        assert summary["seed"] == certificate_seed(4, 1) and summary["sampler"] == "random"
 
 
 def test_a_model_that_cannot_change_ends_the_loop(tmp_path):
