@@ -246,8 +246,8 @@ class _Iteration:
         attempt: int,
         first: IterationRecord,
     ) -> list:
-        """The certificate of p on worlds of its own (the run's `attempt`-th stream), after a
-        campaign that found nothing; returns its violating worlds as (sample, trace) pairs. A
+        """The certificate of p on worlds of its own (seed stream `attempt` of the run: 0 for
+        its first certificate), after a campaign that found nothing; returns its violating worlds as (sample, trace) pairs. A
         certificate without a violation runs the loop's first controller on the same worlds as
         the positive control (none when p is the first controller)."""
         self.tell("certification", self.k, record)
