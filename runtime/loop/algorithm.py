@@ -247,9 +247,10 @@ class _Iteration:
         first: IterationRecord,
     ) -> list:
         """The certificate of p on worlds of its own (seed stream `attempt` of the run: 0 for
-        its first certificate), after a campaign that found nothing; returns its violating worlds as (sample, trace) pairs. A
-        certificate without a violation runs the loop's first controller on the same worlds as
-        the positive control (none when p is the first controller)."""
+        its first certificate), after a campaign that found nothing; returns its violating
+        worlds as (sample, trace) pairs. A certificate without a violation runs the loop's
+        first controller on the same worlds as the positive control (none when p is the first
+        controller)."""
         self.tell("certification", self.k, record)
         started = time.perf_counter()
         scenario, execution = self.scenario, self.options.execution
