@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from cegis.runtime.expr import Call, Name, Num, Unary  # noqa: E402
 from cegis.runtime.loop.record import IterationRecord  # noqa: E402
@@ -138,6 +139,8 @@ def plot_progress(iterations: Sequence[IterationRecord], path: Path) -> Path:
     left.set_xlabel("iteration")
     left.set_ylabel("counterexamples", color="tab:orange")
     left.set_xticks(ks)
+    left.set_ylim(0, max([1, *found]) * 1.1)  # counts: from 0, whole numbers
+    left.yaxis.set_major_locator(MaxNLocator(integer=True))
     right = left.twinx()
     right.plot(ks, [np.nan if r is None else r for r in rho], "o-", color="tab:blue")
     right.axhline(0, color="grey", lw=0.8, ls=":")
