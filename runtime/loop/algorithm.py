@@ -132,6 +132,7 @@ def _algorithm_1(
     scenario: Scenario, run: RunDir, options: CheckOptions, tell: Listener
 ) -> dict[str, Any]:
     controller = scenario.controller.initial()
+    first: dict[str, float] = {}  # iteration 1's controller: a clean certificate's control
     model = exact_model(scenario)
     pool: list[Trace] = []
     iterations: list[IterationRecord] = []
@@ -145,10 +146,11 @@ def _algorithm_1(
             step.finish(record)
             break
         controller = step.controller
+        first = first or dict(controller)
         found = step.falsification(controller, record)
         if not found and options.certificate_worlds(scenario):
             attempt = sum(it.certificate is not None for it in iterations)
-            found = step.certification(controller, record, attempt, first=iterations[0])
+            found = step.certification(controller, record, attempt, first)
         if not found:
             step.keep_worst_trace(controller)
             status, reason = step.verdict(record)
@@ -236,21 +238,20 @@ class _Iteration:
         record.times["falsification_s"] = summary["elapsed_s"]
         self.samples = result.samples
         with Store(self.run.store(self.k)) as store:
-            traces = {i: store.trace(i) for i in (s.index for s in result.counterexamples)}
-        return [(sample, traces[sample.index]) for sample in result.counterexamples]
+            return [(sample, store.trace(sample.index)) for sample in result.counterexamples]
 
     def certification(
         self,
         controller: Mapping[str, float],
         record: IterationRecord,
         attempt: int,
-        first: IterationRecord,
+        first: Mapping[str, float],
     ) -> list:
         """The certificate of p on worlds of its own (seed stream `attempt` of the run: 0 for
         its first certificate), after a campaign that found nothing; returns its violating
         worlds as (sample, trace) pairs. A certificate without a violation runs the loop's
-        first controller on the same worlds as the positive control (none when p is the first
-        controller)."""
+        controller `first` (SI) on the same worlds as the positive control (none when p is
+        `first`)."""
         self.tell("certification", self.k, record)
         started = time.perf_counter()
         scenario, execution = self.scenario, self.options.execution
@@ -261,12 +262,8 @@ class _Iteration:
         )
         out = self.run.certificate(self.k)
         record.certificate = certify(scenario, controller, out, config, None, execution, True)
-        template = scenario.controller
-        initial = {p.name: p.from_unit(first.controller[p.name]) for p in template.params}
-        if not record.certificate["violations"] and initial != dict(controller):
-            record.certificate = certify(
-                scenario, controller, out, config, initial, execution, True
-            )
+        if not record.certificate["violations"] and first != dict(controller):
+            record.certificate = certify(scenario, controller, out, config, first, execution, True)
         record.times["certificate_s"] = round(time.perf_counter() - started, 3)
         with Store(out / CONTROLLER / STORE) as store:
             violating = [sample for sample in store.samples() if sample.violated]

@@ -326,16 +326,12 @@ def _details(it: IterationRecord, run: RunDir, step: float) -> str:
             lines.append(f"<li>Counterexamples when <code>{e(rule)}</code></li>")
     certified = it.certificate
     if certified:
+        learned = "; its violations are this iteration's counterexamples"
         lines.append(
             f"<li>Certificate (<code>iter-{it.iteration:02d}/certificate/</code>, seed "
             f"{certified['seed']}): {certified['violations']} of {certified['n']} fresh worlds "
             f"violate, {certified['errors']} simulations failed"
-            + (
-                "; its violations are this iteration's counterexamples"
-                if certified["violations"]
-                else ""
-            )
-            + ".</li>"
+            f"{learned if certified['violations'] else ''}.</li>"
         )
     coverage = it.held_out_coverage
     if coverage:

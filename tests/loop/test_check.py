@@ -290,7 +290,7 @@ def test_a_certificate_that_finds_a_violation_sends_the_loop_on(tmp_path, capsys
 def test_a_clean_certificate_takes_the_first_controller_as_its_control(tmp_path):
     scenario = load(small_lane(tmp_path))
     final = {"p1": -3.23, "p2": -0.229}
-    first = IterationRecord(1, {"p1": -0.5, "p2": -0.8}, {})
+    first = {"p1": -0.5, "p2": -0.8}  # iteration 1's controller (SI)
     record = IterationRecord(2, final, {})
     run = RunDir(tmp_path / "run")
     options = CheckOptions(seed=4, execution=Execution(workers=2, progress=False), certify=3)
