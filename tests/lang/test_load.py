@@ -221,16 +221,19 @@ def test_braking_confused_is_braking_with_the_400_frame_detector_and_lints_clean
         ("cone_detector_400", "d_hat"),
         ("speedometer", "v_hat"),
     ]
-    # Everything else, the law and the falsify, synthesize and certify settings included, is
-    # braking.scn's: the two case studies differ in the detector, and in the learner, which the
-    # confused study keeps as its recorded runs had it (braking.scn moved on in runs 6 and 7).
+    # Everything else, the law and the synthesize and certify settings included, is
+    # braking.scn's: the two case studies differ in the detector, and in the learner and the
+    # campaign budget, which the confused study keeps as its recorded runs had them (braking.scn
+    # moved on in runs 6, 7 and 13).
     recorded = dataclasses.replace(braking.learn, method="gmm", domain="hull", max_clusters=20)
     assert confused.learn == recorded
+    assert (confused.falsify.budget, braking.falsify.budget) == (200, 400)
     same = dataclasses.replace(
         confused,
         name=braking.name,
         source=braking.source,
         perception=braking.perception,
         learn=braking.learn,
+        falsify=braking.falsify,
     )
     assert same == braking
