@@ -227,7 +227,8 @@ def test_braking_confused_is_braking_with_the_400_frame_detector_and_lints_clean
     # moved on in runs 6, 7 and 13).
     recorded = dataclasses.replace(braking.learn, method="gmm", domain="hull", max_clusters=20)
     assert confused.learn == recorded
-    assert (confused.falsify.budget, braking.falsify.budget) == (200, 400)
+    assert braking.falsify.budget == 400
+    assert confused.falsify == dataclasses.replace(braking.falsify, budget=200)
     same = dataclasses.replace(
         confused,
         name=braking.name,
